@@ -1,0 +1,112 @@
+"""The shared clock: seconds since the start of the current day, simulated or wall.
+
+The logic never reads ``time`` directly; it is handed a ``Clock``. A simulated day runs
+at any rate, and every service agrees on the time by following the ``ClockTick``
+messages of whoever owns time (``RemoteClock``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Protocol
+
+from pam.v1 import common_pb2
+
+
+class Clock(Protocol):
+    """Time of day as every service sees it."""
+
+    def now(self) -> float:
+        """Seconds since the current day started."""
+        ...
+
+    @property
+    def day(self) -> int:
+        """The 1-based index of the current day."""
+        ...
+
+
+class ManualClock:
+    """A clock that moves only when told to: for tests and for the in-process evaluation."""
+
+    def __init__(self, t: float = 0.0, day: int = 1) -> None:
+        self._t = t
+        self._day = day
+
+    def now(self) -> float:
+        return self._t
+
+    @property
+    def day(self) -> int:
+        return self._day
+
+    def advance(self, dt: float) -> float:
+        if dt < 0:
+            raise ValueError(f"time cannot go backwards (dt={dt})")
+        self._t += dt
+        return self._t
+
+    def new_day(self, day: int | None = None) -> None:
+        self._day = self._day + 1 if day is None else day
+        self._t = 0.0
+
+
+class WallClock:
+    """Monotonic wall time, optionally sped up: ``rate`` simulated seconds per wall second."""
+
+    def __init__(self, rate: float = 1.0, day: int = 1) -> None:
+        if rate <= 0:
+            raise ValueError(f"clock rate must be positive, got {rate}")
+        self.rate = rate
+        self._day = day
+        self._t0 = time.monotonic()
+
+    def now(self) -> float:
+        return (time.monotonic() - self._t0) * self.rate
+
+    @property
+    def day(self) -> int:
+        return self._day
+
+    def tick(self, day_running: bool = True) -> common_pb2.ClockTick:
+        return common_pb2.ClockTick(
+            now=common_pb2.SimTime(day=self._day, t_s=self.now()),
+            rate=self.rate,
+            day_running=day_running,
+        )
+
+
+class RemoteClock:
+    """Follows ClockTick messages and interpolates between them at the announced rate."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._t = 0.0
+        self._day = 0
+        self._rate = 1.0
+        self._at = time.monotonic()
+        self._running = False
+        self._seen = threading.Event()
+
+    def on_tick(self, tick: common_pb2.ClockTick) -> None:
+        with self._lock:
+            self._t, self._day, self._rate = tick.now.t_s, tick.now.day, tick.rate or 1.0
+            self._running = tick.day_running
+            self._at = time.monotonic()
+        self._seen.set()
+
+    def wait_synced(self, timeout: float) -> bool:
+        """Block until the first tick arrived; False on timeout."""
+        return self._seen.wait(timeout)
+
+    def now(self) -> float:
+        with self._lock:
+            if not self._running:
+                return self._t
+            return self._t + (time.monotonic() - self._at) * self._rate
+
+    @property
+    def day(self) -> int:
+        with self._lock:
+            return self._day

@@ -1,0 +1,128 @@
+"""Every Zenoh key expression of the system, in one place, each with its contract.
+
+Keys are hierarchical under ``pam/<robot>/`` so that several robots (or a simulated and
+a real one) can share a router. Payloads are serialised protobuf messages of
+``proto/pam/v1``; the Zenoh encoding carries the message name as its schema
+(``application/protobuf;pam.v1.Frame``), so a subscriber can check what it got.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from google.protobuf.message import Message
+
+from pam.v1 import common_pb2, decision_pb2, perception_pb2, robot_pb2
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One key expression and its contract."""
+
+    pattern: str  # with {robot} and, where present, {view} / {service}
+    message: type[Message]
+    publisher: str
+    subscribers: str
+    rate: str
+
+    def key(self, robot: str, **parts: str) -> str:
+        return self.pattern.format(robot=robot, **parts)
+
+
+CAMERA_RAW = Topic(
+    "pam/{robot}/camera/{view}/raw",
+    perception_pb2.Frame,
+    publisher="camera",
+    subscribers="dashboard, executor (LeRobot policy views)",
+    rate="30 fps per view (left_back, right_back, wrist)",
+)
+CAMERA_FEED = Topic(
+    "pam/{robot}/camera/feed",
+    perception_pb2.Frame,
+    publisher="camera",
+    subscribers="predictor, dashboard",
+    rate="1 fps; view 'back_pair' (left_back | right_back side by side), JPEG",
+)
+SCENE_EVENTS = Topic(
+    "pam/{robot}/scene/events",
+    perception_pb2.SceneEvent,
+    publisher="robot_sim (or a perception module)",
+    subscribers="predictor (embedded backend), camera recorder, dashboard",
+    rate="as events happen",
+)
+SCENE_STATE = Topic(
+    "pam/{robot}/scene/state",
+    perception_pb2.SceneState,
+    publisher="robot_sim (or a perception module)",
+    subscribers="predictor (safety rules), executor (refusals), dashboard",
+    rate="10 Hz",
+)
+ARM_STATE = Topic(
+    "pam/{robot}/arm/state",
+    robot_pb2.RobotState,
+    publisher="robot_sim (or the real arm's bridge)",
+    subscribers="executor, dashboard",
+    rate="20 Hz",
+)
+ARM_COMMAND = Topic(
+    "pam/{robot}/arm/command",
+    robot_pb2.ArmCommand,
+    publisher="executor",
+    subscribers="robot_sim (or the real arm's bridge)",
+    rate="20 Hz while a task runs",
+)
+ARM_ESTOP = Topic(
+    "pam/{robot}/arm/estop",
+    robot_pb2.EStop,
+    publisher="anyone (dashboard, CLI, executor)",
+    subscribers="robot_sim (or the real arm's bridge)",
+    rate="on demand",
+)
+DECISION = Topic(
+    "pam/{robot}/predictor/decision",
+    decision_pb2.Decision,
+    publisher="predictor",
+    subscribers="dashboard, evaluation log, reflector",
+    rate="1 Hz",
+)
+DAY_END = Topic(
+    "pam/{robot}/day/end",
+    decision_pb2.DayEnd,
+    publisher="robot_sim, camera, or a schedule",
+    subscribers="reflector",
+    rate="once a day",
+)
+CLOCK = Topic(
+    "pam/{robot}/clock",
+    common_pb2.ClockTick,
+    publisher="whoever owns time (robot_sim for simulated days, camera for wall time)",
+    subscribers="every service",
+    rate="10 Hz",
+)
+
+ALL_TOPICS: tuple[Topic, ...] = (
+    CAMERA_RAW,
+    CAMERA_FEED,
+    SCENE_EVENTS,
+    SCENE_STATE,
+    ARM_STATE,
+    ARM_COMMAND,
+    ARM_ESTOP,
+    DECISION,
+    DAY_END,
+    CLOCK,
+)
+
+
+def health_key(robot: str, service: str) -> str:
+    """The liveliness token a running service declares: pam/<robot>/health/<service>."""
+    return f"pam/{robot}/health/{service}"
+
+
+def health_pattern(robot: str) -> str:
+    return f"pam/{robot}/health/*"
+
+
+def encoding_of(message: type[Message]) -> str:
+    """The Zenoh encoding string for a protobuf message type."""
+    return f"application/protobuf;{message.DESCRIPTOR.full_name}"
