@@ -1,0 +1,54 @@
+"""``pam serve``: configuration errors, a missing service package, a graceful stop."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from pam_memory_service.process import ServiceProcess
+
+from pam.memory.client import RemoteMemoryStore
+from tests.cli.conftest import run_pam
+
+
+def test_bad_config_exits_2_with_the_value(tmp_path: Path) -> None:
+    r = run_pam("serve", "memory", "--db", "/no/such/dir/m.db")
+    assert (
+        r.returncode == 2
+        and r.stderr.strip() == "pam: error: serve memory: db folder does not exist: '/no/such/dir'"
+    )
+    r = run_pam("serve", "memory", "--db", str(tmp_path / "m.db"), "--addr", "localhost:99999")
+    assert r.returncode == 2 and "got 99999" in r.stderr
+    r = run_pam("serve", "memory", "--db", str(tmp_path / "m.db"), "--tls-cert", "c.pem")
+    assert r.returncode == 2 and "tls_cert and tls_key go together" in r.stderr
+
+
+def test_missing_service_package_is_a_clear_error(tmp_path: Path) -> None:
+    code = (
+        "import sys; sys.modules['pam_memory_service.config'] = None\n"
+        "from pam.cli.main import main\n"
+        f"sys.exit(main(['serve', 'memory', '--db', {str(tmp_path / 'm.db')!r}]))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 1 and "pip install -e services/memory" in r.stderr
+
+
+def test_sigterm_stops_gracefully(
+    tmp_path: Path,
+) -> None:
+    with ServiceProcess(tmp_path / "m.db") as proc:
+        with RemoteMemoryStore(proc.address, timeout=5) as store:
+            assert list(store.list()) == []
+        assert proc.terminate() == 0
+        assert proc.proc.stdout.read().strip() == "memory service stopping"
+
+
+def test_python_dash_m_runs_the_same_service(tmp_path: Path) -> None:
+    r = subprocess.run(
+        [sys.executable, "-m", "pam_memory_service", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert r.returncode == 0 and "usage: pam serve memory" in r.stdout
