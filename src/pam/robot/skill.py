@@ -1,0 +1,268 @@
+"""The embedded System 1 policy: a model-based pick-and-place skill.
+
+From the object's pose (as the observation gives it) and a destination region, the skill
+plans a top-down grasp and a sequence of waypoints: approach above the object, descend,
+close, check the grasp, lift, carry, lower into the region, open, retreat. Each segment is a
+minimum-jerk trajectory sampled at the 20 Hz control rate and tracked by the OSC. It checks
+that the grasp held from the finger opening and from the object following the hand, and
+ends with an :class:`pam.robot.policy.Outcome` whose reason names the failure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from pam.robot import description as desc
+from pam.robot.policy import Action, Observation, Outcome
+from pam.robot.pose import Pose, top_down
+from pam.robot.safety import Workspace
+
+
+@dataclass(frozen=True)
+class PlaceRegion:
+    """A rectangle on a horizontal surface: ``centre`` (x, y, surface z) and half sizes (m),
+    world frame, axis-aligned."""
+
+    centre: tuple[float, float, float]
+    half_size: tuple[float, float]
+
+    def contains(self, position: np.ndarray, height_tolerance: float = 0.1) -> bool:
+        """Whether ``position`` (world, m) is above the rectangle and near the surface."""
+        dx, dy = abs(position[0] - self.centre[0]), abs(position[1] - self.centre[1])
+        dz = position[2] - self.centre[2]
+        return (
+            dx <= self.half_size[0] and dy <= self.half_size[1] and -0.01 <= dz <= height_tolerance
+        )
+
+
+@dataclass(frozen=True)
+class PickPlaceTask:
+    """Pick ``object_name`` (a box of ``half_extents`` m) and place it in ``region``."""
+
+    object_name: str
+    half_extents: tuple[float, float, float]
+    region: PlaceRegion
+    text: str = ""  # the catalogue's task string, for the log
+
+
+@dataclass(frozen=True)
+class SkillConfig:
+    """Motion and check parameters of the skill (m, s, rad)."""
+
+    approach_height: float = 0.12  # above the grasp point, before descending
+    lift_height: float = 0.15  # carry height above the table
+    speed: float = 0.3  # m/s, cruise speed of the TCP
+    turn_speed: float = 1.2  # rad/s, cruise rate of the hand
+    settle_tolerance: float = 0.006  # m, how close the TCP must get before the next phase
+    settle_timeout: float = 2.5  # s beyond a segment's planned duration
+    close_time: float = 0.9  # s to close the gripper
+    open_time: float = 0.6  # s to open it
+    min_grasp_width: float = 0.005  # m: narrower means the fingers closed on nothing
+    slip_distance: float = 0.03  # m the object may drift from the TCP while held
+    place_clearance: float = 0.004  # m above the surface when releasing
+    timeout: float = 30.0  # s for the whole pick-and-place
+    control_period: float = 0.05  # s, 20 Hz
+    workspace: Workspace | None = None  # refuse objects/regions outside it
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "turn_speed", "timeout", "control_period", "settle_tolerance"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+
+@dataclass
+class _Segment:
+    name: str
+    start: Pose
+    end: Pose
+    width: float  # gripper command during the segment
+    duration: float  # planned motion time; holds (grip changes) have start == end
+    settle: bool = True  # wait until the TCP reaches ``end``
+    t0: float = 0.0
+
+
+def _min_jerk(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10 - 15 * s + 6 * s * s)
+
+
+def _yaw(quat: np.ndarray) -> float:
+    w, x, y, z = quat
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+@dataclass
+class PickPlaceSkill:
+    """Pick-and-place as a :class:`pam.robot.policy.Policy` (call at 20 Hz).
+
+    ``phase`` names the current segment ("approach", "descend", "close", "lift", "carry",
+    "lower", "release", "retreat"), then "done" or "failed"; ``outcome`` is set at the end.
+    """
+
+    task: PickPlaceTask
+    config: SkillConfig = field(default_factory=SkillConfig)
+    outcome: Outcome | None = field(default=None, init=False)
+    phase: str = field(default="idle", init=False)
+
+    def __post_init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan; the next :meth:`act` plans from that observation."""
+        self.outcome = None
+        self._segments: list[_Segment] = []
+        self._index = 0
+        self._t_start: float | None = None
+        self._last: Action | None = None
+        self._grasp_offset = np.zeros(3)
+        self.phase = "idle"
+
+    # --- Policy ---------------------------------------------------------------------------
+    def act(self, observation: Observation) -> Action:
+        """The next OSC target; sets :attr:`outcome` when done or failed (then holds still)."""
+        t = observation["time"]
+        tcp = Pose.from_vector(observation["ee_pose"])
+        if self._t_start is None:
+            self._t_start = t
+            self._last = Action(tcp, observation["gripper_width"])
+            if (why := self._plan(observation, tcp)) is not None:
+                return self._finish(False, why, t)
+        assert self._last is not None
+        if self.outcome is not None:
+            return self._last
+        if t - self._t_start > self.config.timeout:
+            return self._finish(False, f"timeout in phase {self.phase}", t)
+        if (why := self._check_grasp(observation, tcp)) is not None:
+            return self._finish(False, why, t)
+        seg = self._segments[self._index]
+        elapsed = t - seg.t0
+        if elapsed >= seg.duration:
+            reached = np.linalg.norm(tcp.position - seg.end.position) < self.config.settle_tolerance
+            if not seg.settle or reached:
+                if (why := self._on_segment_done(seg, observation)) is not None:
+                    return self._finish(False, why, t)
+                self._index += 1
+                if self._index == len(self._segments):
+                    return self._finish_placed(observation, t)
+                seg = self._segments[self._index]
+                seg.t0 = t
+                elapsed = 0.0
+            elif elapsed > seg.duration + self.config.settle_timeout:
+                return self._finish(False, f"timeout: TCP did not reach the {seg.name} pose", t)
+        self.phase = seg.name
+        s = _min_jerk((elapsed + self.config.control_period) / max(seg.duration, 1e-9))
+        self._last = Action(seg.start.interpolate(seg.end, s), seg.width)
+        return self._last
+
+    # --- planning -------------------------------------------------------------------------
+    def _plan(self, obs: Observation, tcp: Pose) -> str | None:
+        cfg, task = self.config, self.task
+        if task.object_name not in obs["objects"]:
+            return f"unknown object {task.object_name!r}"
+        obj = obs["objects"][task.object_name]
+        hx, hy, hz = task.half_extents
+        # Close across the narrower horizontal side of the box.
+        across = 2 * min(hx, hy)
+        if across > desc.GRIPPER_MAX_WIDTH - 0.01:
+            return f"object {across * 100:.1f} cm wide, the gripper opens to 8 cm"
+        # Fingers close along the hand's y axis, at yaw + pi/2: align it with the narrow side.
+        obj_yaw = _yaw(obj[3:7])
+        yaw = obj_yaw - np.pi / 2 if hx <= hy else obj_yaw
+        # Grasps are symmetric under a half turn: take the one nearest the current hand yaw.
+        hand_yaw = float(np.arctan2(tcp.rotation[1, 0], tcp.rotation[0, 0]))  # hand x axis
+        turn = _wrap(yaw - hand_yaw)
+        if abs(turn) > np.pi / 2:
+            turn -= np.pi * np.sign(turn)
+        yaw = hand_yaw + turn
+        surface = obj[2] - hz
+        grasp_z = max(obj[2], surface + 0.015)  # keep the fingertips off the table
+        grasp = top_down(np.array([obj[0], obj[1], grasp_z]), yaw)
+        above = top_down(grasp.position + [0, 0, cfg.approach_height], yaw)
+        region = task.region
+        carry_z = max(grasp_z, region.centre[2] + hz) + cfg.lift_height
+        lift = top_down(np.array([obj[0], obj[1], carry_z]), yaw)
+        place_z = region.centre[2] + hz + cfg.place_clearance + (grasp_z - obj[2])
+        place = top_down(np.array([region.centre[0], region.centre[1], place_z]), yaw)
+        over = top_down(np.array([region.centre[0], region.centre[1], carry_z]), yaw)
+        retreat = top_down(place.position + [0, 0, cfg.approach_height], yaw)
+        if cfg.workspace is not None:
+            for name, pose in (("grasp", grasp), ("lift", lift), ("place", place), ("carry", over)):
+                if (why := cfg.workspace.violation(pose.position)) is not None:
+                    return f"workspace: the {name} pose is out of reach ({why})"
+        opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
+        self._segments = [
+            self._move("approach", tcp, above, opened),
+            self._move("descend", above, grasp, opened),
+            self._hold("close", grasp, closed, cfg.close_time),
+            self._move("lift", grasp, lift, closed),
+            self._move("carry", lift, over, closed),
+            self._move("lower", over, place, closed),
+            self._hold("release", place, opened, cfg.open_time),
+            self._move("retreat", place, retreat, opened),
+        ]
+        self._segments[0].t0 = obs["time"]
+        return None
+
+    def _move(self, name: str, start: Pose, end: Pose, width: float) -> _Segment:
+        dist = float(np.linalg.norm(end.position - start.position))
+        angle = float(np.linalg.norm(_rotvec(start, end)))
+        # Minimum jerk peaks at 1.875x the mean speed: size the time so the peak is ``speed``.
+        duration = max(1.875 * dist / self.config.speed, 1.875 * angle / self.config.turn_speed)
+        return _Segment(name, start, end, width, max(duration, 0.3))
+
+    def _hold(self, name: str, pose: Pose, width: float, duration: float) -> _Segment:
+        return _Segment(name, pose, pose, width, duration, settle=False)
+
+    # --- checks ---------------------------------------------------------------------------
+    def _held(self) -> bool:
+        return self._segments[self._index].name in ("lift", "carry", "lower")
+
+    def _check_grasp(self, obs: Observation, tcp: Pose) -> str | None:
+        if not self._segments or not self._held():
+            return None
+        obj = obs["objects"][self.task.object_name][:3]
+        drift = np.linalg.norm(obj - tcp.position - self._grasp_offset)
+        if drift > self.config.slip_distance:
+            return f"grasp slipped: the object is {drift * 100:.1f} cm from where it was held"
+        if obs["gripper_width"] < self.config.min_grasp_width:
+            return "grasp slipped: the fingers closed on nothing"
+        return None
+
+    def _on_segment_done(self, seg: _Segment, obs: Observation) -> str | None:
+        if seg.name != "close":
+            return None
+        width = obs["gripper_width"]
+        if width < self.config.min_grasp_width:
+            return f"grasp missed: the fingers closed to {width * 1000:.1f} mm"
+        tcp = Pose.from_vector(obs["ee_pose"])
+        self._grasp_offset = obs["objects"][self.task.object_name][:3] - tcp.position
+        return None
+
+    def _finish_placed(self, obs: Observation, t: float) -> Action:
+        obj = obs["objects"][self.task.object_name][:3]
+        if not self.task.region.contains(obj):
+            c = self.task.region.centre
+            return self._finish(
+                False,
+                f"placed outside the region: object at ({obj[0]:.3f}, {obj[1]:.3f}, {obj[2]:.3f}),"
+                f" region centre ({c[0]:.3f}, {c[1]:.3f})",
+                t,
+            )
+        return self._finish(True, "", t)
+
+    def _finish(self, success: bool, reason: str, t: float) -> Action:
+        assert self._last is not None and self._t_start is not None
+        self.outcome = Outcome(success, reason, t - self._t_start)
+        self.phase = "done" if success else "failed"
+        return self._last
+
+
+def _rotvec(a: Pose, b: Pose) -> np.ndarray:
+    return pin.log3(a.rotation.T @ b.rotation)
