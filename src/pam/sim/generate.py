@@ -1,0 +1,265 @@
+"""Generating day datasets: play a routine for N days and write one folder per day.
+
+``generate`` validates the routine before anything is written, writes each day into a
+temporary folder and renames it when complete (a crash never leaves half a day), and
+returns a ``DaySummary`` per day for the Table-2 style report (``format_table``).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from pam.sim.annotation import label_counts
+from pam.sim.dataset import DAY_FORMAT, FRAME_PATTERN, VIEWS, jsonl, labels_csv, sha256_text
+from pam.sim.desk import DayResult, DeskSim
+from pam.sim.events import PerceptionNoise
+from pam.sim.routine import Routine, load_routine
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Frame rendering: per-view size in pixels and JPEG quality."""
+
+    width: int = 320
+    height: int = 240
+    quality: int = 90
+
+    def __post_init__(self) -> None:
+        if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
+            raise ValueError(
+                f"width and height must be in 16..4096, got {self.width}x{self.height}"
+            )
+        if not 1 <= self.quality <= 100:
+            raise ValueError(f"quality must be in 1..100, got {self.quality}")
+
+
+@dataclass(frozen=True)
+class DaySummary:
+    """One generated day: where it is and its per-class frame counts (Table 2)."""
+
+    day: int
+    variant: str
+    path: Path
+    frames: int
+    counts: dict[str, int]
+    occurrences: int
+
+
+def day_meta(
+    routine: Routine,
+    result: DayResult,
+    seed: int,
+    noise: PerceptionNoise,
+    render: RenderConfig | None,
+) -> dict:
+    """meta.json of a simulated day (no wall-clock fields: same seed, same bytes)."""
+    variant = routine.variants[result.plan.variant]
+    return {
+        "format": DAY_FORMAT,
+        "source": "sim",
+        "routine": routine.name,
+        "routine_sha256": sha256_text(json.dumps(routine.raw, sort_keys=True, default=str)),
+        "day": result.day,
+        "seed": seed,
+        "day_seed": result.plan.seed,
+        "variant": variant.name,
+        "variant_description": variant.description,
+        "routine_change": variant.routine_change,
+        "fps": result.fps,
+        "tick_hz": routine.tick_hz,
+        "frames": result.n_frames,
+        "duration_s": round(result.end_time, 3),
+        "rendered": render is not None,
+        "views": list(VIEWS) if render is not None else [],
+        "width": render.width if render else None,
+        "height": render.height if render else None,
+        "frame_pattern": FRAME_PATTERN,
+        "noise": noise.to_json(),
+        "catalog": routine.catalog.to_dict(),
+        "labels": routine.catalog.labels,
+        "label_counts": label_counts(result.labels, routine.catalog),
+        "occurrences": [o.to_json() for o in result.occurrences],
+    }
+
+
+class _FrameWriter:
+    """Renders the scene at each frame tick and writes the three JPEG views."""
+
+    def __init__(self, routine: Routine, folder: Path, render: RenderConfig) -> None:
+        from PIL import Image  # noqa: F401  (fail early when pillow is missing)
+
+        from pam.sim.scene import DeskScene
+
+        self.scene = DeskScene(routine.objects, render.width, render.height)
+        self.folder = folder
+        self.quality = render.quality
+        self.index = 0
+        for view in VIEWS:
+            (folder / "frames" / view).mkdir(parents=True, exist_ok=True)
+
+    def __call__(self, sim: DeskSim) -> None:
+        from PIL import Image
+
+        self.scene.update(sim.world)
+        left, right, pair = self.scene.render_pair()
+        for view, image in zip(VIEWS, (pair, left, right), strict=True):
+            buf = io.BytesIO()
+            Image.fromarray(image).save(buf, format="JPEG", quality=self.quality)
+            (self.folder / FRAME_PATTERN.format(view=view, index=self.index)).write_bytes(
+                buf.getvalue()
+            )
+        self.index += 1
+
+    def close(self) -> None:
+        self.scene.close()
+
+
+def generate_day(
+    routine: Routine,
+    day: int,
+    seed: int,
+    out: Path,
+    *,
+    render: RenderConfig | None = None,
+    noise: PerceptionNoise | None = None,
+    variant: str | None = None,
+    on_frame: Callable[[], None] | None = None,
+) -> DaySummary:
+    """Simulate one day (no robot) and write its folder ``out/day_NN``."""
+    noise = noise or PerceptionNoise()
+    final = out / f"day_{day:02d}"
+    tmp = out / f".day_{day:02d}.partial"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    sim = DeskSim(routine, variant, seed, day=day, noise=noise)
+    writer: _FrameWriter | None = None
+
+    def frame(s: DeskSim) -> None:
+        if writer is not None:
+            writer(s)
+        if on_frame is not None:
+            on_frame()
+
+    sim.on_frame = frame
+    try:
+        try:
+            if render is not None:
+                writer = _FrameWriter(routine, tmp, render)
+            result = sim.run()
+        finally:
+            if writer is not None:
+                writer.close()
+        (tmp / "labels.csv").write_text(labels_csv(result.labels, result.fps))
+        (tmp / "events.jsonl").write_text(jsonl([e.to_json() for e in result.events]))
+        (tmp / "actions.jsonl").write_text(jsonl([a.to_json() for a in result.actions]))
+        (tmp / "state.jsonl").write_text(jsonl(sim.states))
+        meta = day_meta(routine, result, seed, noise, render)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)  # never leave half a day behind
+        raise
+    if final.exists():
+        shutil.rmtree(final)
+    tmp.rename(final)
+    return DaySummary(
+        day,
+        result.plan.variant,
+        final,
+        result.n_frames,
+        meta["label_counts"],
+        len(result.occurrences),
+    )
+
+
+def generate(
+    routine: Routine | str | Path,
+    days: int,
+    seed: int,
+    out: str | Path,
+    *,
+    render: RenderConfig | None = None,
+    noise: PerceptionNoise | None = None,
+    variants: list[str] | None = None,
+    progress: bool = False,
+) -> list[DaySummary]:
+    """Generate ``days`` days into ``out`` (day_01, ...); variants default to the routine's ``days``."""
+    if days < 1:
+        raise ValueError(f"days must be >= 1, got {days}")
+    if not isinstance(routine, Routine):
+        routine = load_routine(routine)
+    for v in variants or ():
+        if v not in routine.variants:
+            raise KeyError(
+                f"no variant {v!r} in routine {routine.name!r}; known: {sorted(routine.variants)}"
+            )
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [
+        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d)
+        for d in range(1, days + 1)
+    ]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        estimate = sum(
+            round(sum(s.ticks for s in routine.plan(v, f"{seed}/{d}").steps) / routine.tick_hz) + 1
+            for d, v in enumerate(names, 1)
+        )
+        bar = tqdm(total=estimate, unit="frame", desc=routine.name, leave=False)
+    summaries = []
+    try:
+        for d, v in enumerate(names, 1):
+            if bar is not None:
+                bar.set_postfix_str(f"day {d}/{days} ({v})")
+            tick = bar.update if bar is not None else None
+            summaries.append(
+                generate_day(
+                    routine,
+                    d,
+                    seed,
+                    out,
+                    render=render,
+                    noise=noise,
+                    variant=v,
+                    on_frame=(lambda b=tick: b(1)) if tick else None,
+                )
+            )
+    finally:
+        if bar is not None:
+            bar.close()
+    return summaries
+
+
+def format_table(summaries: list[DaySummary], labels: list[str]) -> str:
+    """Per-day frame and label counts, as the paper's Table 2 (NO_ACT, then the tasks)."""
+    classes = ["NO_ACT", *[x for x in labels if x != "NO_ACT"]]
+    head = ["Day", "Variant", "Frames", *classes]
+    rows = [
+        [str(s.day), s.variant, str(s.frames), *(str(s.counts.get(c, 0)) for c in classes)]
+        for s in summaries
+    ]
+    total = [
+        "Total",
+        "",
+        str(sum(s.frames for s in summaries)),
+        *(str(sum(s.counts.get(c, 0) for s in summaries)) for c in classes),
+    ]
+    table = [head, *rows, total]
+    widths = [max(len(r[i]) for r in table) for i in range(len(head))]
+    lines = [
+        "  ".join(
+            cell.rjust(w) if i != 1 else cell.ljust(w)
+            for i, (cell, w) in enumerate(zip(r, widths, strict=True))
+        )
+        for r in table
+    ]
+    lines.insert(1, "-" * len(lines[0]))
+    lines.insert(len(lines) - 1, "-" * len(lines[0]))
+    return "\n".join(lines)

@@ -1,0 +1,366 @@
+"""The MuJoCo scene of the desk, built with ``mujoco.MjSpec`` and rendered headless.
+
+Composable: ``build_spec`` returns the spec before compiling, so another module (the FR3
+arm) can attach itself at the ``robot_mount`` body/site on the desk edge opposite the
+person, and its wrist camera at ``wrist_mount``. Every routine object is a body with a free
+joint, both named as the object. The mannequin is a set of mocap capsules posed from the
+world model each frame (kinematic: no physics is stepped). Cameras ``left_back`` and
+``right_back`` stand behind the robot mount at table height, looking at the person.
+
+Render with ``MUJOCO_GL=egl`` on a machine without a display.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from pam.sim.layout import (
+    CHAIR_CENTRE,
+    DESK_HALF,
+    DESK_THICKNESS,
+    DESK_TOP,
+    GRIPPER_HOME,
+    HIDDEN,
+    ROBOT_MOUNT,
+    STORAGE_CENTRE,
+    STORAGE_HALF,
+    STORAGE_TOP,
+    TRASH_CENTRE,
+    TRASH_HEIGHT,
+    TRASH_RADIUS,
+    Vec3,
+)
+from pam.sim.routine import ObjectSpec
+from pam.sim.world import World
+
+BACK_VIEWS = ("left_back", "right_back")
+_CAMERAS = {
+    "left_back": ((-0.40, -1.30, 0.95), (-0.08, 0.40, 0.78)),
+    "right_back": ((0.40, -1.30, 0.95), (0.08, 0.40, 0.78)),
+}
+_SKIN = (0.85, 0.62, 0.50, 1.0)
+_CLOTHES = (0.30, 0.35, 0.55, 1.0)
+# Mannequin segments: name -> (radius, rgba)
+_SEGMENTS = {
+    "torso": (0.13, _CLOTHES),
+    "upper_arm_l": (0.045, _CLOTHES),
+    "upper_arm_r": (0.045, _CLOTHES),
+    "forearm_l": (0.04, _SKIN),
+    "forearm_r": (0.04, _SKIN),
+    "thigh_l": (0.065, (0.2, 0.2, 0.25, 1.0)),
+    "thigh_r": (0.065, (0.2, 0.2, 0.25, 1.0)),
+    "shin_l": (0.05, (0.2, 0.2, 0.25, 1.0)),
+    "shin_r": (0.05, (0.2, 0.2, 0.25, 1.0)),
+}
+LID_OPEN_RAD = 1.75
+ARM_LENGTH = 0.62  # shoulder to hand, metres
+
+
+def _look_quat(pos: Vec3, target: Vec3) -> list[float]:
+    """Quaternion of a MuJoCo camera at ``pos`` looking at ``target`` (y up in the image)."""
+    fwd = np.asarray(target, float) - np.asarray(pos, float)
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    mat = np.column_stack([right, up, -fwd]).reshape(-1)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, mat)
+    return quat.tolist()
+
+
+def _segment_quat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Quaternion rotating the z axis onto the direction a -> b."""
+    d = b - a
+    n = np.linalg.norm(d)
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    if n < 1e-9:
+        return quat
+    d = d / n
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, d)
+    s = np.linalg.norm(axis)
+    if s < 1e-9:
+        return quat if d[2] > 0 else np.array([0.0, 1.0, 0.0, 0.0])
+    angle = math.atan2(s, float(np.dot(z, d)))
+    mujoco.mju_axisAngle2Quat(quat, axis / s, angle)
+    return quat
+
+
+def build_spec(objects: Sequence[ObjectSpec], width: int = 320, height: int = 240) -> mujoco.MjSpec:
+    """The desk scene as an uncompiled MjSpec (attach the arm at ``robot_mount`` before compiling)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "pam_desk"
+    spec.visual.global_.offwidth = max(640, width)
+    spec.visual.global_.offheight = max(480, height)
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.85, 0.85, 0.88],
+        rgb2=[0.6, 0.62, 0.66],
+        width=64,
+        height=64,
+    )
+    G = mujoco.mjtGeom
+    wb = spec.worldbody
+    # No shadows: software EGL (llvmpipe) renders ~6x faster without them.
+    wb.add_light(
+        name="sun",
+        pos=[0, 0, 3.0],
+        dir=[0.2, 0.4, -1],
+        diffuse=[0.6, 0.6, 0.6],
+        castshadow=False,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
+    wb.add_geom(name="floor", type=G.mjGEOM_PLANE, size=[4, 4, 0.1], rgba=[0.55, 0.55, 0.52, 1])
+    wb.add_geom(
+        name="back_wall",
+        type=G.mjGEOM_BOX,
+        size=[3, 0.02, 1.5],
+        pos=[0, 2.2, 1.5],
+        rgba=[0.82, 0.80, 0.74, 1],
+    )
+    # The desk: top and four legs.
+    desk = wb.add_body(name="desk", pos=[0, 0, 0])
+    desk.add_geom(
+        name="desk_top",
+        type=G.mjGEOM_BOX,
+        size=[DESK_HALF[0], DESK_HALF[1], DESK_THICKNESS / 2],
+        pos=[0, 0, DESK_TOP - DESK_THICKNESS / 2],
+        rgba=[0.62, 0.46, 0.30, 1],
+    )
+    for i, (sx, sy) in enumerate(((-1, -1), (-1, 1), (1, -1), (1, 1))):
+        desk.add_geom(
+            name=f"desk_leg{i}",
+            type=G.mjGEOM_BOX,
+            size=[0.025, 0.025, (DESK_TOP - DESK_THICKNESS) / 2],
+            pos=[
+                sx * (DESK_HALF[0] - 0.05),
+                sy * (DESK_HALF[1] - 0.05),
+                (DESK_TOP - DESK_THICKNESS) / 2,
+            ],
+            rgba=[0.45, 0.33, 0.22, 1],
+        )
+    mount = desk.add_body(name="robot_mount", pos=list(ROBOT_MOUNT))
+    mount.add_site(name="robot_mount", size=[0.02, 0.02, 0.02], group=5)
+    mount.add_geom(
+        name="robot_mount_plate",
+        type=G.mjGEOM_CYLINDER,
+        size=[0.09, 0.005],
+        pos=[0, 0, 0.005],
+        rgba=[0.15, 0.15, 0.15, 1],
+    )
+    # Storage corner (a low shelf) and the trash can (translucent, so its content shows).
+    storage = wb.add_body(name="storage", pos=[STORAGE_CENTRE[0], STORAGE_CENTRE[1], 0])
+    storage.add_geom(
+        name="storage_shelf",
+        type=G.mjGEOM_BOX,
+        size=[STORAGE_HALF[0], STORAGE_HALF[1], STORAGE_TOP / 2],
+        pos=[0, 0, STORAGE_TOP / 2],
+        rgba=[0.78, 0.70, 0.55, 1],
+    )
+    trash = wb.add_body(name="trash_can", pos=[TRASH_CENTRE[0], TRASH_CENTRE[1], 0])
+    trash.add_geom(
+        name="trash_can",
+        type=G.mjGEOM_CYLINDER,
+        size=[TRASH_RADIUS, TRASH_HEIGHT / 2],
+        pos=[0, 0, TRASH_HEIGHT / 2],
+        rgba=[0.25, 0.25, 0.25, 0.35],
+    )
+    chair = wb.add_body(name="chair", pos=[CHAIR_CENTRE[0], CHAIR_CENTRE[1] + 0.05, 0])
+    chair.add_geom(
+        name="chair_seat",
+        type=G.mjGEOM_BOX,
+        size=[0.22, 0.22, 0.025],
+        pos=[0, 0, 0.45],
+        rgba=[0.3, 0.3, 0.3, 1],
+    )
+    chair.add_geom(
+        name="chair_back",
+        type=G.mjGEOM_BOX,
+        size=[0.22, 0.02, 0.25],
+        pos=[0, 0.22, 0.72],
+        rgba=[0.3, 0.3, 0.3, 1],
+    )
+    # The routine's objects: free bodies named as the objects.
+    shapes = {"box": G.mjGEOM_BOX, "cylinder": G.mjGEOM_CYLINDER, "sphere": G.mjGEOM_SPHERE}
+    for obj in objects:
+        body = wb.add_body(name=obj.name, pos=list(HIDDEN))
+        body.add_freejoint(name=obj.name)
+        rgba = [*obj.color, 1.0]
+        if obj.shape == "laptop":
+            hx, hy, hz = obj.size
+            body.add_geom(name=f"{obj.name}_base", type=G.mjGEOM_BOX, size=[hx, hy, hz], rgba=rgba)
+            lid = body.add_body(name=f"{obj.name}_lid", pos=[0, -hy, hz])
+            lid.add_joint(
+                name=f"{obj.name}_lid_hinge",
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=[1, 0, 0],
+                range=[0, 2.0],
+            )
+            lid.add_geom(
+                name=f"{obj.name}_lid",
+                type=G.mjGEOM_BOX,
+                size=[hx, hy, 0.005],
+                pos=[0, hy, 0.005],
+                rgba=rgba,
+            )
+            lid.add_geom(
+                name=f"{obj.name}_screen",
+                type=G.mjGEOM_BOX,
+                size=[hx * 0.9, hy * 0.85, 0.001],
+                pos=[0, hy, -0.0005],
+                rgba=[0.35, 0.55, 0.75, 1],
+            )
+        else:
+            body.add_geom(
+                name=obj.name,
+                type=shapes[obj.shape],
+                size=list(obj.size) + [0] * (3 - len(obj.size)),
+                rgba=rgba,
+            )
+    # The mannequin (mocap capsules and a head).
+    for name, (radius, rgba) in _SEGMENTS.items():
+        part = wb.add_body(name=f"person_{name}", mocap=True, pos=list(HIDDEN))
+        part.add_geom(
+            name=f"person_{name}",
+            type=G.mjGEOM_CAPSULE,
+            size=[radius, 0.1, 0],
+            rgba=list(rgba),
+            contype=0,
+            conaffinity=0,
+        )
+    head = wb.add_body(name="person_head", mocap=True, pos=list(HIDDEN))
+    head.add_geom(
+        name="person_head",
+        type=G.mjGEOM_SPHERE,
+        size=[0.1, 0, 0],
+        rgba=list(_SKIN),
+        contype=0,
+        conaffinity=0,
+    )
+    # The wrist-camera placeholder (the arm's flange takes it over).
+    wrist = wb.add_body(name="wrist_mount", mocap=True, pos=list(GRIPPER_HOME))
+    wrist.add_site(name="wrist_mount", size=[0.015, 0.015, 0.015], group=5)
+    # A visible stand-in for the gripper until the arm is attached (it follows World.gripper).
+    wrist.add_geom(
+        name="gripper_placeholder",
+        type=G.mjGEOM_BOX,
+        size=[0.03, 0.012, 0.025],
+        pos=[0, 0, 0.02],
+        rgba=[0.55, 0.55, 0.58, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    wrist.add_camera(name="wrist", pos=[0, 0, 0], quat=[1, 0, 0, 0], fovy=70)  # looks down
+    for cam, (pos, target) in _CAMERAS.items():
+        wb.add_camera(name=cam, pos=list(pos), quat=_look_quat(pos, target), fovy=64)
+    return spec
+
+
+class DeskScene:
+    """A compiled desk scene that mirrors a World and renders the camera views."""
+
+    def __init__(self, objects: Sequence[ObjectSpec], width: int = 320, height: int = 240) -> None:
+        self.objects = tuple(objects)
+        self.width, self.height = width, height
+        self.spec = build_spec(objects, width, height)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._qadr = {o.name: int(m.jnt_qposadr[m.joint(o.name).id]) for o in objects}
+        self._lid = {
+            o.name: int(m.jnt_qposadr[m.joint(f"{o.name}_lid_hinge").id])
+            for o in objects
+            if o.shape == "laptop"
+        }
+        self._mocap = {
+            name: int(m.body_mocapid[m.body(f"person_{name}").id]) for name in (*_SEGMENTS, "head")
+        }
+        self._geom = {name: m.geom(f"person_{name}").id for name in _SEGMENTS}
+        self._wrist = int(m.body_mocapid[m.body("wrist_mount").id])
+        self._renderer: mujoco.Renderer | None = None
+
+    def update(self, world: World) -> None:
+        """Pose every object and the mannequin as the world model says."""
+        d = self.data
+        for name, adr in self._qadr.items():
+            d.qpos[adr : adr + 3] = world.position(name)
+            d.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
+        for name, adr in self._lid.items():
+            d.qpos[adr] = LID_OPEN_RAD if world.objects[name].state == "open" else 0.0
+        p = world.person
+        hand = (
+            world.layout.hand_point(p.posture, p.activity, p.reach) if p.reach is not None else None
+        )
+        pose = world.layout.person(p.posture, p.activity, hand)
+        if not pose.visible:
+            for mid in self._mocap.values():
+                d.mocap_pos[mid] = HIDDEN
+        else:
+            hips = (
+                (pose.pelvis[0] - 0.1, pose.pelvis[1], pose.pelvis[2]),
+                (pose.pelvis[0] + 0.1, pose.pelvis[1], pose.pelvis[2]),
+            )
+            segs = {"torso": (pose.pelvis, pose.neck)}
+            for side, i in (("l", 0), ("r", 1)):
+                elbow = self._elbow(np.asarray(pose.shoulders[i]), np.asarray(pose.hands[i]))
+                segs[f"upper_arm_{side}"] = (pose.shoulders[i], tuple(elbow))
+                segs[f"forearm_{side}"] = (tuple(elbow), pose.hands[i])
+                segs[f"thigh_{side}"] = (hips[i], pose.knees[i])
+                segs[f"shin_{side}"] = (pose.knees[i], pose.feet[i])
+            for name, (a, b) in segs.items():
+                a_, b_ = np.asarray(a, float), np.asarray(b, float)
+                mid = self._mocap[name]
+                d.mocap_pos[mid] = (a_ + b_) / 2
+                d.mocap_quat[mid] = _segment_quat(a_, b_)
+                self.model.geom_size[self._geom[name]][1] = max(0.01, np.linalg.norm(b_ - a_) / 2)
+            d.mocap_pos[self._mocap["head"]] = pose.head
+        d.mocap_pos[self._wrist] = world.gripper
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_camlight(self.model, d)
+
+    @staticmethod
+    def _elbow(shoulder: np.ndarray, hand: np.ndarray) -> np.ndarray:
+        mid = (shoulder + hand) / 2
+        half = np.linalg.norm(hand - shoulder) / 2
+        drop = math.sqrt(max(0.0, (ARM_LENGTH / 2) ** 2 - half**2))
+        return mid - np.array([0.0, 0.0, drop])
+
+    def render(self, camera: str) -> np.ndarray:
+        """An RGB image (height x width x 3, uint8) from a named camera."""
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+        self._renderer.update_scene(self.data, camera=camera)
+        return self._renderer.render().copy()
+
+    def render_pair(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """left_back, right_back and the two side by side (the VLM stack's view)."""
+        left, right = self.render("left_back"), self.render("right_back")
+        return left, right, np.concatenate([left, right], axis=1)
+
+    def project(self, point: Vec3, camera: str) -> tuple[float, float, float]:
+        """Pixel (u to the right, v down) of a world point in a camera, and its depth (m)."""
+        cam = self.model.camera(camera).id
+        pos = self.data.cam_xpos[cam]
+        rot = self.data.cam_xmat[cam].reshape(3, 3)
+        local = rot.T @ (np.asarray(point, float) - pos)
+        depth = -local[2]
+        f = 0.5 * self.height / math.tan(math.radians(self.model.cam_fovy[cam]) / 2)
+        return (
+            self.width / 2 + f * local[0] / depth,
+            self.height / 2 - f * local[1] / depth,
+            float(depth),
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

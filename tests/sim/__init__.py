@@ -1,0 +1,1 @@
+"""Tests of pam.sim, the simulated desk."""

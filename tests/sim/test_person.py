@@ -1,0 +1,156 @@
+"""The person: seeded, and closed loop (skips what the robot did, undoes what it should not)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from pam.sim.actions import ActionRecord
+from pam.sim.desk import DeskSim
+from pam.sim.routine import Routine
+
+
+def _play(
+    routine: Routine,
+    seed: int,
+    robot: Callable[[DeskSim], None] | None = None,
+    variant: str = "day1",
+) -> DeskSim:
+    sim = DeskSim(routine, variant, seed)
+    while not sim.done:
+        sim.step()
+        if robot is not None:
+            robot(sim)
+    return sim
+
+
+def _person(sim: DeskSim, kind: str, obj: str) -> list[ActionRecord]:
+    return [a for a in sim.actions if a.actor == "person" and a.kind == kind and obj in a.objects]
+
+
+class _Script:
+    """A scripted fake robot: each rule fires once, when its condition first holds."""
+
+    def __init__(
+        self, *rules: tuple[str, Callable[[DeskSim], bool], Callable[[DeskSim], object]]
+    ) -> None:
+        self.rules = list(rules)
+        self.replies: dict[str, object] = {}
+
+    def __call__(self, sim: DeskSim) -> None:
+        for name, when, act in list(self.rules):
+            if name not in self.replies and not sim.arm.busy and when(sim):
+                self.replies[name] = act(sim)
+
+
+def test_same_seed_same_day_and_different_seed_different_day(routine_a: Routine) -> None:
+    a, b, c = _play(routine_a, 5), _play(routine_a, 5), _play(routine_a, 6)
+    assert [x.to_json() for x in a.actions] == [x.to_json() for x in b.actions]
+    assert a.states == b.states and a.true_events == b.true_events
+    assert [x.to_json() for x in a.actions] != [x.to_json() for x in c.actions]
+
+
+def test_robot_brings_cereal_early_so_the_person_skips_fetching_it(routine_a: Routine) -> None:
+    seated = lambda s: s.world.person.posture == "seated"  # noqa: E731
+    script = _Script(("T1", seated, lambda s: s.perform("T1")))
+    sim = _play(routine_a, 1, script)
+    assert script.replies["T1"].accepted
+    assert not _person(sim, "fetch_from_storage", "cereal")
+    skip = [a for a in sim.actions if a.kind == "skip" and a.step == "fetch_cereal"]
+    assert len(skip) == 1 and "already on the desk" in skip[0].reaction
+    robot_done = next(a for a in sim.actions if a.actor == "robot" and a.result == "done")
+    pour = _person(sim, "pour", "cereal")[0]
+    assert robot_done.t_end <= skip[0].t_start <= pour.t_start
+    # The T1 window closes when the robot delivers, and nobody "did it" as the person.
+    occ = next(o for o in sim.result().occurrences if o.task_id == "T1")
+    assert (
+        occ.done_by == "robot"
+        and occ.appropriate_until == robot_done.t_end
+        and occ.person_done is None
+    )
+
+
+def test_robot_removes_milk_before_pouring_so_the_person_fetches_it_back(
+    routine_a: Routine,
+) -> None:
+    def poured_cereal(s: DeskSim) -> bool:
+        return bool(_person(s, "pour", "cereal"))
+
+    def milk_on_desk(s: DeskSim) -> bool:
+        return s.world.place_of("milk") == "near_person" and "deliver" in script.replies
+
+    script = _Script(
+        ("deliver", poured_cereal, lambda s: s.perform("T2")),
+        ("remove", milk_on_desk, lambda s: s.pick_place("milk", "storage")),
+    )
+    sim = _play(routine_a, 2, script)
+    removed = [
+        a
+        for a in sim.actions
+        if a.actor == "robot" and a.destination == "storage" and a.result == "done"
+    ]
+    assert removed, "the robot took the milk away"
+    fetches = [
+        a for a in _person(sim, "fetch_from_storage", "milk") if a.t_start >= removed[0].t_end
+    ]
+    pour = _person(sim, "pour", "milk")[0]
+    assert fetches and fetches[0].t_end <= pour.t_start, (
+        "the person fetched the milk back before pouring"
+    )
+
+
+def test_robot_takes_the_bowl_still_needed_so_the_person_fetches_it_back(
+    routine_a: Routine,
+) -> None:
+    seated = lambda s: s.world.person.posture == "seated"  # noqa: E731
+    script = _Script(("steal", seated, lambda s: s.pick_place("bowl", "storage")))
+    sim = _play(routine_a, 3, script)
+    back = _person(sim, "fetch_from_storage", "bowl")
+    assert len(back) == 1 and "still needed" in back[0].reaction
+    assert back[0].t_end <= _person(sim, "pour", "cereal")[0].t_start
+
+
+def test_robot_brings_what_is_not_needed_so_the_person_puts_it_back(routine_a: Routine) -> None:
+    script = _Script(
+        ("medicine", lambda s: s.time > 60, lambda s: s.pick_place("medicine", "near_person"))
+    )
+    sim = _play(routine_a, 4, script)
+    undo = _person(sim, "put_back", "medicine")
+    assert len(undo) == 1 and "not needed" in undo[0].reaction
+    assert sim.world.place_of("medicine") == "storage"
+
+
+def test_robot_cannot_take_what_the_person_holds_or_touches(routine_a: Routine) -> None:
+    replies = {}
+
+    def robot(s: DeskSim) -> None:
+        if "held" not in replies and "bowl" in s.world.person.holding:
+            replies["held"] = s.pick_place("bowl", "storage")
+        if "touched" not in replies and s.world.person.activity == "typing":
+            replies["touched"] = s.pick_place("laptop", "storage")
+
+    sim = _play(routine_a, 5, robot)
+    assert not replies["held"].accepted and "holding the bowl" in replies["held"].reason
+    assert not replies["touched"].accepted and "touching the laptop" in replies["touched"].reason
+    refused = [a for a in sim.actions if a.actor == "robot" and a.result == "refused"]
+    assert len(refused) == 2
+    assert [e.kind for e in sim.true_events].count("robot_refused") == 2
+
+
+def test_grasp_is_refused_when_the_person_picks_the_object_up_meanwhile(routine_a: Routine) -> None:
+    """Accepted one second before the person fetches the milk; the gripper arrives too late."""
+    sim = DeskSim(routine_a, "day1", 0)
+    reply = None
+    while not sim.done:
+        sim.step()
+        cur = sim.person.current
+        if (
+            reply is None
+            and cur
+            and cur.step.id == "before_milk"
+            and cur.end_tick - sim.world.tick == 10
+        ):
+            reply = sim.pick_place("milk", "near_person")
+    assert reply is not None and reply.accepted
+    refused = [a for a in sim.actions if a.actor == "robot" and a.result == "refused"]
+    assert len(refused) == 1 and "holding the milk" in refused[0].reason
+    assert sim.world.place_of("milk") == "storage"
