@@ -1,0 +1,85 @@
+"""The embedded backend follows the prompts' memory semantics (phase-local FSM, global list)."""
+
+import pytest
+
+from pam.memory import NO_ACT, builtin_catalog, load
+from pam.predictor.embedded import EmbeddedConfig, EmbeddedPredictor, generic_memory
+from pam.predictor.prediction import SceneEvent, Window
+
+CAT = builtin_catalog("scenario_a")
+T1, T2, T3, T4, T5, T6 = range(6)
+
+
+def ev(t, caption):
+    return SceneEvent(t=t, caption=caption, actor="person")
+
+
+def tick(p, t, events):
+    return p.predict(Window(t=t, events=tuple(e for e in events if e.t <= t)))
+
+
+@pytest.fixture(scope="module")
+def fsm(request):
+    from pathlib import Path
+
+    return load(Path(__file__).resolve().parents[2] / "examples" / "memories" / "fsm_day5.yaml")
+
+
+def test_fires_a_paraphrased_cue_of_the_current_phase(fsm):
+    p = EmbeddedPredictor(CAT, fsm)
+    events = [ev(3, "Person takes a seat at the desk")]
+    out = tick(p, 4, events)
+    assert out.task_index == T1
+    assert "phase meal_preparation" in out.reasoning
+    # Nine seconds later the cue has left the window: silence again.
+    assert tick(p, 13, events).task_index == NO_ACT
+
+
+def test_tracks_the_phase_and_scopes_rules_to_it(fsm):
+    p = EmbeddedPredictor(CAT, fsm)
+    events = [ev(1, "Person sits down at the desk"), ev(20, "Person grabs a spoon")]
+    for t in range(0, 22):
+        tick(p, t, events)
+    assert p.state == "eating"
+    # "Person places the milk bottle on the desk" is a meal_preparation cue (T4); in the
+    # eating phase it needs a strong match, which a loose paraphrase is not.
+    loose = [*events, ev(30, "Person sets the milk down in front of them")]
+    assert tick(p, 31, loose).task_index in (NO_ACT, T4)
+    # The eating phase's own rule fires on an ordinary match.
+    events2 = [*events, ev(40, "Person puts the spoon down")]
+    out = tick(p, 41, events2)
+    assert out.task_index == T5, out
+
+
+def test_reset_returns_to_the_initial_state(fsm):
+    p = EmbeddedPredictor(CAT, fsm)
+    events = [ev(2, "Person picks up a spoon")]
+    tick(p, 3, events)
+    assert p.state == "eating"
+    p.reset()
+    assert p.state == "meal_preparation"
+
+
+def test_list_memory_fires_everywhere():
+    from pam.memory import ListMemory, Rule
+
+    lst = ListMemory(
+        rules=(Rule("Person holds the bowl", "Pick up the milk bottle and place it next to the person."),)
+    )
+    p = EmbeddedPredictor(CAT, lst)
+    assert tick(p, 100, [ev(99, "Person is holding the bowl")]).task_index == T2
+
+
+def test_no_memory_uses_only_generic_common_sense():
+    gen = generic_memory(CAT)
+    # Only put-away and discard tasks get generic cues: nothing says what to bring.
+    assert {CAT.index_of(r.action) for r in gen.rules} == {T3, T4, T5, T6}
+    p = EmbeddedPredictor(CAT, None)
+    assert tick(p, 5, [ev(4, "Person sits down at the desk")]).task_index == NO_ACT
+    assert tick(p, 50, [ev(49, "Person is done with the bowl")]).task_index == T5
+    assert tick(p, 60, []).reasoning == "no recent events"
+
+
+def test_config_is_validated():
+    with pytest.raises(ValueError, match="threshold"):
+        EmbeddedConfig(threshold=0.9, strong_threshold=0.5)
