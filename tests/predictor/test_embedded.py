@@ -64,7 +64,11 @@ def test_list_memory_fires_everywhere():
     from pam.memory import ListMemory, Rule
 
     lst = ListMemory(
-        rules=(Rule("Person holds the bowl", "Pick up the milk bottle and place it next to the person."),)
+        rules=(
+            Rule(
+                "Person holds the bowl", "Pick up the milk bottle and place it next to the person."
+            ),
+        )
     )
     p = EmbeddedPredictor(CAT, lst)
     assert tick(p, 100, [ev(99, "Person is holding the bowl")]).task_index == T2
