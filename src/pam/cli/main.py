@@ -18,6 +18,7 @@ AREAS = (
     "pam.cli.memory_cmd",
     "pam.cli.serve_cmd",
     "pam.sim.cli",
+    "pam.eval.cli",
 )
 
 EXIT_OK, EXIT_SERVER, EXIT_USAGE = 0, 1, 2

@@ -9,9 +9,10 @@ in the scenario's task catalogue or ``NO_ACT`` (-1).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from pam.memory.catalog import NO_ACT
 from pam.memory.model import Memory
@@ -55,6 +56,9 @@ class Window:
     frames: tuple[bytes, ...] = ()
     wall_clock: datetime | None = None  # the wall-clock time of the last frame
     events: tuple[SceneEvent, ...] = ()  # recent scene events, oldest first
+    # The perceived scene state at t (the fields of pam.v1.SceneState, as state.jsonl writes
+    # them), for backends that track objects (the LIT baseline); None when unknown.
+    state: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if len(self.frames) > WINDOW_SIZE:

@@ -33,6 +33,9 @@ class DayMaterial:
     summary: str = ""
     feedback: str = ""
     day_dir: Path | None = None
+    # What System 2 decided that day: (t seconds, catalogue task index) of every tick at
+    # which a task was dispatched (or, on a replayed day, would have been).
+    decisions: Sequence[tuple[float, int]] = ()
 
     def __post_init__(self) -> None:
         if self.day < 1:

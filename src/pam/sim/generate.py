@@ -119,6 +119,29 @@ class _FrameWriter:
         self.scene.close()
 
 
+def write_logs(
+    folder: Path,
+    routine: Routine,
+    sim: DeskSim,
+    result: DayResult,
+    seed: int,
+    noise: PerceptionNoise,
+    render: RenderConfig | None = None,
+) -> dict:
+    """Write a finished day's logs and meta.json into ``folder``; returns the meta.
+
+    ``generate_day`` uses it for days the person lives alone; a closed-loop run (a robot
+    acting through ``sim.pick_place``) uses it to save its day in the same format.
+    """
+    (folder / "labels.csv").write_text(labels_csv(result.labels, result.fps))
+    (folder / "events.jsonl").write_text(jsonl([e.to_json() for e in result.events]))
+    (folder / "actions.jsonl").write_text(jsonl([a.to_json() for a in result.actions]))
+    (folder / "state.jsonl").write_text(jsonl(sim.states))
+    meta = day_meta(routine, result, seed, noise, render)
+    (folder / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
 def generate_day(
     routine: Routine,
     day: int,
@@ -155,12 +178,7 @@ def generate_day(
         finally:
             if writer is not None:
                 writer.close()
-        (tmp / "labels.csv").write_text(labels_csv(result.labels, result.fps))
-        (tmp / "events.jsonl").write_text(jsonl([e.to_json() for e in result.events]))
-        (tmp / "actions.jsonl").write_text(jsonl([a.to_json() for a in result.actions]))
-        (tmp / "state.jsonl").write_text(jsonl(sim.states))
-        meta = day_meta(routine, result, seed, noise, render)
-        (tmp / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+        meta = write_logs(tmp, routine, sim, result, seed, noise, render)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)  # never leave half a day behind
         raise

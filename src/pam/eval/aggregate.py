@@ -1,0 +1,93 @@
+"""metrics.json: every record (condition x day x seed) and the aggregates over seeds.
+
+Schema ``pam.metrics/v1`` (stable: fields may be added, never renamed):
+
+- ``records``: one per experiment x condition x day x seed with ``experiment`` ("main" or
+  "transfer:<src>-><dst>"), ``scenario``, ``condition``, ``label``, ``day`` (1-based),
+  ``seed``, ``precision``, ``recall``, ``f1`` (macro over the scenario's tasks),
+  ``no_act_precision``, ``no_act_recall``, ``no_act_f1``, ``accuracy``,
+  ``first_fire_delay_s`` (mean over the day's task occurrences; null if none), ``fires``
+  (per occurrence), ``per_class`` (class -> precision, recall, f1, support, predicted),
+  ``model_calls``, ``prompt_tokens``, ``completion_tokens`` (null when the backend does
+  not report them), ``wall_s`` (prediction), ``reflect_s``, ``errors``, the memory's size
+  (``memory_states``, ``memory_rules``, ``memory_clauses``, ``memory_transitions``), the
+  memory used that day (``memory``) and its diff from the previous day's
+  (``memory_diff``).
+- ``aggregates``: one per experiment x condition x day with ``n_seeds`` and, for every
+  metric above, ``<metric>_mean`` and ``<metric>_std`` (population standard deviation
+  over seeds), plus ``per_class`` with the same for each class's precision, recall, f1.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections import defaultdict
+from collections.abc import Iterable
+from typing import Any
+
+SCHEMA = "pam.metrics/v1"
+METRICS = (
+    "precision",
+    "recall",
+    "f1",
+    "no_act_precision",
+    "no_act_recall",
+    "no_act_f1",
+    "accuracy",
+    "first_fire_delay_s",
+    "model_calls",
+    "wall_s",
+    "reflect_s",
+    "errors",
+    "memory_states",
+    "memory_rules",
+    "memory_clauses",
+    "memory_transitions",
+)
+
+
+def _stats(values: list[float]) -> tuple[float | None, float | None]:
+    values = [v for v in values if v is not None]
+    if not values:
+        return None, None
+    return statistics.fmean(values), statistics.pstdev(values) if len(values) > 1 else 0.0
+
+
+def aggregate(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    groups: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for r in records:
+        groups[(r["experiment"], r["scenario"], r["condition"], r["day"])].append(r)
+    out = []
+    for (exp, scen, cond, day), rs in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1], kv[0][2], kv[0][3])
+    ):
+        agg: dict[str, Any] = {
+            "experiment": exp,
+            "scenario": scen,
+            "condition": cond,
+            "label": rs[0].get("label", cond),
+            "day": day,
+            "n_seeds": len(rs),
+        }
+        for m in METRICS:
+            agg[f"{m}_mean"], agg[f"{m}_std"] = _stats([r.get(m) for r in rs])
+        classes = sorted({c for r in rs for c in r.get("per_class", {})})
+        agg["per_class"] = {}
+        for c in classes:
+            entry = {}
+            for m in ("precision", "recall", "f1", "support"):
+                entry[f"{m}_mean"], entry[f"{m}_std"] = _stats(
+                    [r["per_class"][c][m] for r in rs if c in r["per_class"]]
+                )
+            agg["per_class"][c] = entry
+        out.append(agg)
+    return out
+
+
+def metrics_document(records: list[dict[str, Any]], config: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "schema": SCHEMA,
+        "config": config,
+        "records": records,
+        "aggregates": aggregate(records),
+    }

@@ -1,0 +1,322 @@
+"""``pam eval``: the paper's multi-day evaluation with one command."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from pam.cli.main import EXIT_USAGE, CliError
+
+CONDITIONS_HELP = (
+    "comma-separated subset of zero_shot,event_driven,lit,list,fsm,fsm_frozen (default: all)"
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "eval",
+        help="run the paper's multi-day evaluation and write metrics.json, report.md and plots",
+        description="Run days 1..N in order for every condition and seed: predictions per tick, "
+        "the memory persisting across days and rewritten by the reflector each night. Writes "
+        "DIR/metrics.json (schema pam.metrics/v1), DIR/report.md and DIR/*.png. An interrupted "
+        "run resumes where it stopped (same --out).",
+        epilog="example: pam eval --routine scenario_a --days 5 --seeds 3 --out runs/a\n"
+        "         pam eval --routine scenario_b --transfer-from scenario_a --out runs/a2b\n"
+        "         pam eval --days-dir my_days/ --conditions zero_shot,fsm --vlm-url http://gpu:8000/v1 --out runs/real",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument(
+        "--routine",
+        help="routine file or shipped name (scenario_a, scenario_b): days are generated per seed",
+    )
+    src.add_argument(
+        "--days-dir",
+        type=Path,
+        help="a folder of day_NN folders (recorded or generated); day_00 = training day",
+    )
+    p.add_argument("--days", type=int, default=5, help="evaluation days (default 5)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds (default 3; the paper uses 10)")
+    p.add_argument("--conditions", help=CONDITIONS_HELP)
+    p.add_argument(
+        "--transfer-from", help="source routine for the transfer experiment (appendix D.2)"
+    )
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument(
+        "--backend",
+        choices=("embedded", "vlm"),
+        default=None,
+        help="System 2 backend (default: embedded, or vlm with --vlm-url)",
+    )
+    p.add_argument("--vlm-url", help="OpenAI-compatible server, e.g. http://127.0.0.1:8000/v1")
+    p.add_argument("--vlm-model", default="Qwen/Qwen3.5-27B-FP8")
+    p.add_argument("--vlm-api-key", default="")
+    p.add_argument(
+        "--memory-addr",
+        help="write memories through a running memory service (default: SQLite in --out)",
+    )
+    p.add_argument(
+        "--miss",
+        type=float,
+        default=None,
+        help="perception noise: probability an event is missed (default 0.1)",
+    )
+    p.add_argument(
+        "--late",
+        type=float,
+        default=None,
+        help="probability an event is reported late (default 0.2)",
+    )
+    p.add_argument(
+        "--spurious", type=float, default=None, help="spurious events per minute (default 0.5)"
+    )
+    p.add_argument(
+        "--render",
+        default=None,
+        help="frame size WxH for generated days (default 96x72 when a condition needs frames)",
+    )
+    p.add_argument("--no-report", action="store_true", help="write metrics.json only")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _render(args, needs_frames: bool):
+    from pam.sim.generate import RenderConfig
+
+    if args.render:
+        try:
+            w, h = (int(x) for x in args.render.lower().split("x"))
+        except ValueError:
+            raise CliError(f"--render: expected WxH like 320x240, got {args.render!r}") from None
+        return RenderConfig(width=w, height=h)
+    if needs_frames:
+        return (
+            RenderConfig(width=320, height=240)
+            if args.vlm_url
+            else RenderConfig(width=96, height=72)
+        )
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    from pam.eval.conditions import MAIN, parse_conditions, transfer_conditions
+    from pam.eval.datasets import EVAL_NOISE, folder_chain, generated_chain
+    from pam.sim.dataset import DayFormatError
+    from pam.sim.events import PerceptionNoise
+    from pam.sim.routine import RoutineError, load_routine
+
+    if args.days < 1 or args.seeds < 1:
+        raise CliError("--days and --seeds must be at least 1")
+    try:
+        names = parse_conditions(args.conditions)
+    except ValueError as exc:
+        raise CliError(f"--conditions: {exc}") from None
+    backend = args.backend or ("vlm" if args.vlm_url else "embedded")
+    if backend == "vlm" and not args.vlm_url:
+        raise CliError("--backend vlm needs --vlm-url")
+    noise = PerceptionNoise(
+        miss=EVAL_NOISE.miss if args.miss is None else args.miss,
+        late=EVAL_NOISE.late if args.late is None else args.late,
+        late_max_s=EVAL_NOISE.late_max_s,
+        spurious_per_min=EVAL_NOISE.spurious_per_min if args.spurious is None else args.spurious,
+    )
+    needs_frames = backend == "vlm" or "event_driven" in names
+    render = _render(args, needs_frames)
+    try:
+        routine = load_routine(args.routine) if args.routine else None
+        source = load_routine(args.transfer_from) if args.transfer_from else None
+    except (RoutineError, FileNotFoundError, KeyError) as exc:
+        raise CliError(str(exc)) from None
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    store = _store(args, out)
+    predictor, reflector = _backends(args, backend)
+    from pam.eval.runner import Evaluation
+
+    def chains_for(r, seed: int):
+        if r is None:
+            try:
+                return folder_chain(args.days_dir, args.days)
+            except (DayFormatError, FileNotFoundError) as exc:
+                raise CliError(f"--days-dir: {exc}") from None
+        return generated_chain(
+            r, args.days, seed, out / "days" / r.name, noise=noise, render=render
+        )
+
+    n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
+    if routine is None and args.seeds > 1 and backend == "embedded":
+        print(
+            "pam eval: recorded days and a deterministic backend: one seed is enough",
+            file=sys.stderr,
+        )
+    conds = [MAIN[n] for n in names]
+    total = n_seeds * args.days * (len(conds) + (5 if source is not None else 0))
+    bar = _progress(total, args.quiet)
+    start = time.perf_counter()
+    frames = needs_frames
+    try:
+        main = Evaluation(out, store, predictor, reflector, progress=bar.update)
+        for seed in range(n_seeds):
+            chain = chains_for(routine, seed)
+            for cond in conds:
+                bar.set_description(f"seed {seed} {cond.name}")
+                main.run_chain(
+                    cond,
+                    seed,
+                    chain.training,
+                    chain.days,
+                    frames=frames and cond.predictor == "event_driven" or backend == "vlm",
+                )
+            if source is not None:
+                src_chain = chains_for(source, seed)
+                pre = Evaluation(
+                    out,
+                    store,
+                    predictor,
+                    reflector,
+                    experiment=f"source:{source.name}",
+                    progress=bar.update,
+                )
+                src_mem = pre.run_chain(
+                    MAIN["fsm"], seed, src_chain.training, src_chain.days, frames=backend == "vlm"
+                ).final_memory
+                dst = routine.name if routine else "days"
+                tr = Evaluation(
+                    out,
+                    store,
+                    predictor,
+                    reflector,
+                    experiment=f"transfer:{source.name}->{dst}",
+                    progress=bar.update,
+                )
+                for cond in transfer_conditions(src_mem, source.name):
+                    bar.set_description(f"seed {seed} transfer {cond.name}")
+                    tr.run_chain(cond, seed, chain.training, chain.days, frames=backend == "vlm")
+    finally:
+        bar.close()
+        store.close()
+    return _write(out, args, backend, noise, render, time.perf_counter() - start)
+
+
+def _store(args, out: Path):
+    if args.memory_addr:
+        from pam.memory.client import RemoteMemoryStore
+
+        return RemoteMemoryStore(args.memory_addr)
+    from pam.memory.sqlite_store import SqliteMemoryStore
+
+    return SqliteMemoryStore(out / "memory.db")
+
+
+def _backends(args, backend: str):
+    if backend == "embedded":
+        from pam.eval.runner import default_predictor
+        from pam.predictor.matcher import Embedder
+        from pam.reflector.embedded import EmbeddedReflector
+
+        embedder = Embedder()
+        return default_predictor(embedder), lambda kind, cat: EmbeddedReflector(
+            kind, cat, embedder=embedder
+        )
+    from pam.predictor.chat import VlmConfig
+    from pam.predictor.embedded import EmbeddedPredictor  # noqa: F401  (the event-driven inner needs frames)
+    from pam.predictor.vlm import VlmPredictor
+    from pam.reflector.vlm import VlmReflector
+
+    cfg = VlmConfig(base_url=args.vlm_url, model=args.vlm_model, api_key=args.vlm_api_key)
+
+    def predictor(cond, catalog, memory):
+        if cond.predictor == "event_driven":
+            from pam.predictor.event_driven import EventDrivenPredictor
+
+            return EventDrivenPredictor(catalog, VlmPredictor(catalog, None, cfg))
+        if cond.predictor == "lit":
+            from pam.predictor.lit import LitPredictor
+
+            return LitPredictor(catalog)
+        return VlmPredictor(catalog, memory, cfg)
+
+    rcfg = VlmConfig.for_reflector(
+        base_url=args.vlm_url, model=args.vlm_model, api_key=args.vlm_api_key
+    )
+    return predictor, lambda kind, cat: VlmReflector(kind, rcfg, catalog=cat)
+
+
+class _NoBar:
+    def update(self, n: int = 1) -> None: ...
+    def set_description(self, text: str) -> None: ...
+    def close(self) -> None: ...
+
+
+def _progress(total: int, quiet: bool):
+    if quiet:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="day", file=sys.stderr, dynamic_ncols=True)
+
+
+def _write(out: Path, args, backend: str, noise, render, wall_s: float) -> int:
+    from pam.eval.aggregate import metrics_document
+
+    records = [
+        json.loads(line)
+        for line in (out / "records.jsonl").read_text().splitlines()
+        if line.strip()
+    ]
+    config = {
+        "routine": args.routine,
+        "days_dir": str(args.days_dir) if args.days_dir else None,
+        "days": args.days,
+        "seeds": args.seeds,
+        "conditions": args.conditions,
+        "transfer_from": args.transfer_from,
+        "backend": backend,
+        "vlm_model": args.vlm_model if backend == "vlm" else None,
+        "noise": {
+            "miss": noise.miss,
+            "late": noise.late,
+            "late_max_s": noise.late_max_s,
+            "spurious_per_min": noise.spurious_per_min,
+        },
+        "render": None if render is None else f"{render.width}x{render.height}",
+        "wall_s": round(wall_s, 2),
+    }
+    doc = metrics_document(records, config)
+    (out / "metrics.json").write_text(json.dumps(doc, indent=1))
+    written = [out / "metrics.json"]
+    if not args.no_report:
+        try:
+            from pam.eval.report import write_report
+        except ImportError:
+            print(
+                "pam eval: the report module is not available; wrote metrics.json only",
+                file=sys.stderr,
+            )
+        else:
+            written += write_report(doc, out)
+    _print_table(doc)
+    for p in written:
+        print(f"wrote {p}")
+    return 0
+
+
+def _print_table(doc: dict) -> None:
+    rows = [a for a in doc["aggregates"] if not a["experiment"].startswith("source:")]
+    if not rows:
+        return
+    print(f"\n{'experiment':<28} {'condition':<18} day   P     R     F1    NO_ACT-F1  delay_s")
+    for a in rows:
+        d = a["first_fire_delay_s_mean"]
+        print(
+            f"{a['experiment'][:28]:<28} {a['condition']:<18} {a['day']:>3}  {a['precision_mean']:.2f}  "
+            f"{a['recall_mean']:.2f}  {a['f1_mean']:.2f}  {a['no_act_f1_mean']:.2f}       "
+            f"{'-' if d is None else f'{d:.1f}'}"
+        )
+
+
+__all__ = ["EXIT_USAGE", "register", "run"]

@@ -1,0 +1,87 @@
+"""The days an evaluation runs on: generated per seed from a routine, or read from a folder.
+
+A generated chain is a training day (the paper's first visited day, from which the
+memory is built) plus days 1..N, with the routine's day variants and the evaluation's
+perception noise; seed ``s`` gives the same days every time, so a run that resumes finds
+them already written. A folder of recorded days uses ``day_00`` as the training day if
+present, else its first day (then also an evaluation day, which the report says).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from pam.sim.dataset import Day, DayFormatError, load_day
+from pam.sim.events import PerceptionNoise
+from pam.sim.generate import RenderConfig, generate_day
+from pam.sim.routine import Routine, load_routine
+
+# The evaluation's perception model: a detector that misses one event in ten, reports one
+# in five up to 3 s late and invents one every two minutes. Fixed before any result was
+# seen; change it with `pam eval --miss/--late/--spurious`, never per finding.
+EVAL_NOISE = PerceptionNoise(miss=0.1, late=0.2, late_max_s=3.0, spurious_per_min=0.5)
+TRAINING_SEED_OFFSET = 1000
+
+
+@dataclass(frozen=True)
+class DayChain:
+    training: Day | None
+    days: tuple[Day, ...]
+    training_is_day1: bool = False
+
+
+def generated_chain(
+    routine: Routine | str | Path,
+    n_days: int,
+    seed: int,
+    root: Path,
+    *,
+    noise: PerceptionNoise = EVAL_NOISE,
+    render: RenderConfig | None = None,
+    variants: list[str] | None = None,
+) -> DayChain:
+    """Generate (or reuse) ``root/seed_<s>/{training,days}/day_NN``."""
+    if not isinstance(routine, Routine):
+        routine = load_routine(routine)
+    base = Path(root) / f"seed_{seed}"
+
+    def day(folder: Path, d: int, day_seed: int, variant: str) -> Day:
+        path = folder / f"day_{d:02d}"
+        if path.exists():
+            try:
+                loaded = load_day(path, check_frames=render is not None)
+                if loaded.rendered or render is None:
+                    return loaded
+            except DayFormatError:
+                pass  # an older or broken folder: write it again
+            import shutil
+
+            shutil.rmtree(path)
+        generate_day(routine, d, day_seed, folder, render=render, noise=noise, variant=variant)
+        return load_day(path, check_frames=render is not None)
+
+    names = [
+        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d)
+        for d in range(1, n_days + 1)
+    ]
+    training = day(base / "training", 1, seed + TRAINING_SEED_OFFSET, routine.day_variant(1))
+    days = tuple(day(base / "days", d, seed, names[d - 1]) for d in range(1, n_days + 1))
+    return DayChain(training=training, days=days)
+
+
+def folder_chain(root: Path, n_days: int | None = None) -> DayChain:
+    """Recorded days: ``root/day_NN`` (and ``root/day_00`` for training, if present)."""
+    root = Path(root)
+    folders = sorted(p for p in root.iterdir() if p.is_dir() and p.name.startswith("day_"))
+    if not folders:
+        raise DayFormatError(root, "no day_NN folders")
+    training = None
+    if folders[0].name == "day_00":
+        training = load_day(folders.pop(0), check_frames=False)
+    days = tuple(load_day(p, check_frames=False) for p in folders[: n_days or len(folders)])
+    if not days:
+        raise DayFormatError(root, "only a training day (day_00), no evaluation days")
+    if training is None:
+        return DayChain(training=days[0], days=days, training_is_day1=True)
+    return DayChain(training=training, days=days)

@@ -1,0 +1,310 @@
+"""The paper's multi-day protocol (section 4.1, appendices B-D), run in one process.
+
+For each condition and seed: the memory is built from a training day (the paper's
+first visited day), then days 1..N are replayed in order; every tick the predictor
+decides, the safety rules filter, and the result is scored per frame. After each day the
+reflector writes the next memory version through a ``MemoryStore`` (SQLite in the output
+folder, or the memory service), so the chain can be inspected with ``pam memory`` and a
+run that is interrupted resumes where it stopped: finished days are read back from
+``records.jsonl`` and the memory for the next day from the store.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pam.eval.conditions import Condition
+from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
+from pam.eval.replay import DayReplay
+from pam.memory import codec, diff
+from pam.memory.catalog import NO_ACT, TaskCatalog
+from pam.memory.model import Memory
+from pam.memory.store import MemoryKey, MemoryStore, NotFound
+from pam.predictor.embedded import EmbeddedPredictor
+from pam.predictor.matcher import Embedder, TriggerMatcher
+from pam.predictor.prediction import TaskPredictor
+from pam.predictor.safety import SafetyFilter
+from pam.reflector.reflection import DayMaterial, Reflector
+from pam.reflector.summary import day_summary
+from pam.sim.dataset import Day
+
+PredictorFactory = Callable[[Condition, TaskCatalog, Memory | None], TaskPredictor]
+ReflectorFactory = Callable[[str, TaskCatalog], Reflector]
+
+
+@dataclass(frozen=True)
+class DayRun:
+    """One day of one condition: per-frame truth and output, and what it cost."""
+
+    truth: list[int]
+    pred: list[int]  # after the safety rules (what the robot would do)
+    raw: list[int]  # what the predictor said
+    times: list[float]
+    errors: int
+    wall_s: float
+    calls: int
+
+
+def replay_day(predictor: TaskPredictor, day: Day, *, frames: bool = False) -> DayRun:
+    """Every tick of the day through ``predictor`` and the safety rules."""
+    safety = SafetyFilter(day.catalog)
+    replay = DayReplay(day, frames=frames)
+    predictor.reset()
+    truth, pred, raw, times = [], [], [], []
+    errors = 0
+    start = time.perf_counter()
+    for tick in replay:
+        p = predictor.predict(tick.window)
+        decision = safety.check(p, tick.facts)
+        truth.append(tick.truth)
+        raw.append(p.task_index)
+        pred.append(p.task_index if decision.dispatch else NO_ACT)
+        times.append(tick.t)
+        errors += p.error is not None
+    return DayRun(truth, pred, raw, times, errors, time.perf_counter() - start, len(times))
+
+
+def score(day: Day, run: DayRun) -> dict[str, Any]:
+    """The record fields of metrics.json for one day (names are a stable contract)."""
+    n = len(day.catalog)
+    m = frame_metrics(run.truth, run.pred, n)
+    occ = [
+        Occurrence(
+            task=o.task_index,
+            start_s=o.appropriate_from,
+            end_s=o.person_done if o.person_done is not None else o.appropriate_until,
+        )
+        for o in day.occurrences
+    ]
+    fires = first_fires(occ, list(zip(run.times, run.pred, strict=True)))
+    per_class = {day.catalog.label_of(c): s.to_dict() for c, s in m.classes.items()}
+    return {
+        "precision": m.precision,
+        "recall": m.recall,
+        "f1": m.f1,
+        "no_act_precision": m.no_act.precision,
+        "no_act_recall": m.no_act.recall,
+        "no_act_f1": m.no_act.f1,
+        "accuracy": m.accuracy,
+        "first_fire_delay_s": mean_delay(fires),
+        "fires": [
+            {
+                "task": day.catalog.label_of(f.occurrence.task),
+                "start_s": f.occurrence.start_s,
+                "delay_s": f.delay_s,
+                "missed": f.missed,
+            }
+            for f in fires
+        ],
+        "per_class": per_class,
+        "n_frames": len(run.truth),
+    }
+
+
+def default_predictor(embedder: Embedder) -> PredictorFactory:
+    """The embedded backend, with every baseline; one embedder shared by all of them."""
+
+    def make(cond: Condition, catalog: TaskCatalog, memory: Memory | None) -> TaskPredictor:
+        if cond.predictor == "event_driven":
+            from pam.predictor.event_driven import EventDrivenPredictor
+
+            return EventDrivenPredictor(
+                catalog, EmbeddedPredictor(catalog, None, matcher=TriggerMatcher(embedder=embedder))
+            )
+        if cond.predictor == "lit":
+            from pam.predictor.lit import LitPredictor
+
+            return LitPredictor(catalog)
+        return EmbeddedPredictor(catalog, memory, matcher=TriggerMatcher(embedder=embedder))
+
+    return make
+
+
+def _frames(day: Day) -> list[Path]:
+    """The day's frame files (the back-camera pair), for reflectors that look at video."""
+    return [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
+
+
+def _tokens(predictor: TaskPredictor) -> dict[str, int | None]:
+    """Token counts where the backend reports them (the VLM client); None otherwise."""
+    stats = getattr(predictor, "stats", None)
+    if stats is None or not hasattr(stats, "prompt_tokens"):
+        return {"prompt_tokens": None, "completion_tokens": None}
+    return {"prompt_tokens": stats.prompt_tokens, "completion_tokens": stats.completion_tokens}
+
+
+def _memory_size(m: Memory | None) -> dict[str, int]:
+    if m is None:
+        return {"memory_states": 0, "memory_rules": 0, "memory_clauses": 0, "memory_transitions": 0}
+    states = getattr(m, "states", ())
+    return {
+        "memory_states": len(states),
+        "memory_rules": m.n_rules,
+        "memory_clauses": sum(len(r.clauses) for _, r in m.iter_rules()),
+        "memory_transitions": sum(len(s.next) for s in states),
+    }
+
+
+@dataclass
+class ChainResult:
+    records: list[dict[str, Any]] = field(default_factory=list)
+    final_memory: Memory | None = None
+
+
+class Evaluation:
+    """Runs condition x seed chains over day folders and appends records to ``records.jsonl``."""
+
+    def __init__(
+        self,
+        out: Path,
+        store: MemoryStore,
+        predictor: PredictorFactory,
+        reflector: ReflectorFactory,
+        *,
+        experiment: str = "main",
+        progress: Callable[[int], None] | None = None,
+    ) -> None:
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.store = store
+        self.make_predictor = predictor
+        self.make_reflector = reflector
+        self.experiment = experiment
+        self.progress = progress or (lambda n: None)
+        self.records_path = self.out / "records.jsonl"
+        self.done = self._load_done()
+
+    def _load_done(self) -> dict[tuple[str, str, int, int], dict[str, Any]]:
+        done = {}
+        if self.records_path.exists():
+            for line in self.records_path.read_text().splitlines():
+                if line.strip():
+                    r = json.loads(line)
+                    done[(r["experiment"], r["condition"], r["seed"], r["day"])] = r
+        return done
+
+    def _key(self, cond: Condition, seed: int, scenario: str) -> MemoryKey:
+        return MemoryKey(
+            user=f"eval-seed{seed}",
+            name=f"{self.experiment}-{scenario}-{cond.name}".replace(">", "")[:128],
+        )
+
+    def _memory_for(self, key: MemoryKey, day: int) -> tuple[bool, Memory | None]:
+        """The stored memory meant for ``day`` (found, memory)."""
+        try:
+            history = self.store.history(key)
+        except NotFound:
+            return False, None
+        for info in reversed(history):
+            if info.reason == f"memory for day {day}":
+                return True, self.store.get(key, info.version).memory
+        return False, None
+
+    def _save(self, key: MemoryKey, memory: Memory, day: int) -> None:
+        reason = f"memory for day {day}"
+        try:
+            latest = self.store.get(key)
+        except NotFound:
+            self.store.create(key, memory, author="reflector", reason=reason)
+            return
+        self.store.update(
+            key, memory, expected_version=latest.info.version, author="reflector", reason=reason
+        )
+
+    def run_chain(
+        self,
+        cond: Condition,
+        seed: int,
+        training: Day | None,
+        days: Sequence[Day],
+        *,
+        frames: bool = False,
+    ) -> ChainResult:
+        scenario = days[0].meta.get("routine", "days")
+        catalog = days[0].catalog
+        key = self._key(cond, seed, scenario)
+        result = ChainResult()
+        reflector = self.make_reflector(cond.memory_kind, catalog) if cond.memory_kind else None
+        # The memory for day 1: the transfer's source, or built from the training day.
+        found, memory = self._memory_for(key, 1)
+        build_calls = 0
+        if not found and cond.memory_kind:
+            if cond.start is not None:
+                memory = cond.start
+            elif cond.build and training is not None and reflector is not None:
+                r = reflector.reflect(
+                    DayMaterial(
+                        day=1, day_dir=training.path, summary=day_summary(training.actions)
+                    ),
+                    None,
+                )
+                memory, build_calls = r.memory, r.calls
+            if memory is not None:
+                self._save(key, memory, 1)
+        previous = None
+        for d, day in enumerate(days, start=1):
+            rec_key = (self.experiment, cond.name, seed, d)
+            if d > 1:
+                found, stored = self._memory_for(key, d)
+                if found:
+                    memory = stored
+            if rec_key in self.done:
+                result.records.append(self.done[rec_key])
+                previous = memory
+                self.progress(1)
+                continue
+            predictor = self.make_predictor(cond, catalog, memory)
+            run = replay_day(predictor, day, frames=frames)
+            rec = {
+                "experiment": self.experiment,
+                "scenario": scenario,
+                "condition": cond.name,
+                "label": cond.label,
+                "day": d,
+                "seed": seed,
+                "variant": day.meta.get("variant"),
+                **score(day, run),
+                "model_calls": run.calls + (build_calls if d == 1 else 0),
+                **_tokens(predictor),
+                "errors": run.errors,
+                "wall_s": run.wall_s,
+                **_memory_size(memory),
+                "memory": codec.to_dict(memory, include_meta=False) if memory is not None else None,
+                "memory_diff": diff(previous, memory).to_dict() if memory is not None else None,
+            }
+            reflect_s = 0.0
+            if reflector is not None and cond.evolving:
+                decisions = [
+                    (t, k) for t, k in zip(run.times, run.pred, strict=True) if k != NO_ACT
+                ]
+                material = DayMaterial(
+                    day=d,
+                    day_dir=day.path,
+                    frames=_frames(day),
+                    decisions=decisions,
+                    summary=day_summary(day.actions, decisions, catalog, replayed=True),
+                )
+                t0 = time.perf_counter()
+                r = reflector.reflect(material, memory)
+                reflect_s = time.perf_counter() - t0
+                rec["model_calls"] += r.calls
+                rec["reflection_error"] = r.error
+                if r.memory is not None:
+                    self._save(key, r.memory, d + 1)
+            elif cond.memory_kind and memory is not None:
+                self._save(key, memory, d + 1)  # frozen: the same memory again
+            rec["reflect_s"] = reflect_s
+            with self.records_path.open("a") as fh:
+                fh.write(json.dumps(rec) + "\n")
+            self.done[rec_key] = rec
+            result.records.append(rec)
+            previous = memory
+            self.progress(1)
+        found, last = self._memory_for(key, len(days) + 1)
+        result.final_memory = last if found else memory
+        return result

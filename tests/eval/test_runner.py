@@ -1,0 +1,112 @@
+"""The multi-day protocol on generated days: records, the memory chain in the store, resume."""
+
+import json
+
+import pytest
+
+from pam.cli.main import main
+from pam.eval.conditions import MAIN, parse_conditions
+from pam.eval.datasets import generated_chain
+from pam.eval.runner import Evaluation, default_predictor
+from pam.memory.sqlite_store import SqliteMemoryStore
+from pam.memory.store import MemoryKey
+from pam.predictor.matcher import Embedder
+from pam.reflector.embedded import EmbeddedReflector
+
+STABLE = {
+    "condition", "day", "seed", "precision", "recall", "f1", "no_act_precision", "no_act_recall",
+    "no_act_f1", "first_fire_delay_s", "per_class", "model_calls", "wall_s",
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    return generated_chain("scenario_a", 2, 0, tmp_path_factory.mktemp("days"))
+
+
+def make_eval(out, store):
+    emb = Embedder()
+    return Evaluation(
+        out, store, default_predictor(emb), lambda k, c: EmbeddedReflector(k, c, embedder=emb)
+    )
+
+
+@pytest.fixture(scope="module")
+def fsm_run(chain, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval")
+    store = SqliteMemoryStore(out / "m.db")
+    res = make_eval(out, store).run_chain(MAIN["fsm"], 0, chain.training, chain.days)
+    return out, store, res
+
+
+def test_chain_records_and_memory_versions(fsm_run):
+    _, store, res = fsm_run
+    assert [r["day"] for r in res.records] == [1, 2]
+    for r in res.records:
+        assert r.keys() >= STABLE
+        assert 0 <= r["f1"] <= 1 and r["n_frames"] == sum(
+            c["support"] for c in r["per_class"].values()
+        )
+        assert set(r["per_class"]) == {"T1", "T2", "T3", "T4", "T5", "T6", "NO_ACT"}
+    key = MemoryKey("eval-seed0", "main-scenario_a-fsm")
+    reasons = [v.reason for v in store.history(key)]
+    assert reasons == ["memory for day 1", "memory for day 2", "memory for day 3"]
+    assert res.final_memory == store.get(key).memory
+    assert res.records[0]["memory_rules"] > 0
+
+
+def test_resume_skips_finished_days(chain, fsm_run):
+    out, store, res = fsm_run
+    first = res.records
+    path = out / "records.jsonl"
+    lines = path.read_text().splitlines()
+    again = make_eval(out, store).run_chain(MAIN["fsm"], 0, chain.training, chain.days).records
+    assert path.read_text().splitlines() == lines  # nothing recomputed
+    assert [r["f1"] for r in again] == [r["f1"] for r in first]
+    path.write_text(lines[0] + "\n")  # as if interrupted during day 2
+    redo = make_eval(out, store).run_chain(MAIN["fsm"], 0, chain.training, chain.days).records
+    assert redo[1]["f1"] == first[1]["f1"]  # day 2 recomputed from the stored day-2 memory
+    assert len(path.read_text().splitlines()) == 2
+
+
+def test_parse_conditions():
+    assert parse_conditions(None)[0] == "zero_shot"
+    assert parse_conditions("fsm, list") == ("fsm", "list")
+    with pytest.raises(ValueError, match="unknown condition"):
+        parse_conditions("fsm,graph")
+
+
+def test_cli_writes_metrics(tmp_path, capsys):
+    rc = main(["eval", "--routine", "scenario_a", "--days", "1", "--seeds", "1",
+               "--conditions", "zero_shot,fsm", "--out", str(tmp_path), "--quiet", "--no-report"])  # fmt: skip
+    assert rc == 0
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert doc["schema"] == "pam.metrics/v1"
+    assert {r["condition"] for r in doc["records"]} == {"zero_shot", "fsm"}
+    assert {a["condition"] for a in doc["aggregates"]} == {"zero_shot", "fsm"}
+    assert "f1_mean" in doc["aggregates"][0]
+    zs = [r for r in doc["records"] if r["condition"] == "zero_shot"]
+    assert all(r["memory_rules"] == 0 and r["memory"] is None for r in zs)
+    assert "main" in capsys.readouterr().out
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format: pam.routine/v1\nname: x\n")
+    assert main(["eval", "--routine", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert str(bad) in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "eval",
+                "--routine",
+                "scenario_a",
+                "--conditions",
+                "fsm,graph",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 2
+    )
+    assert "unknown condition" in capsys.readouterr().err
