@@ -18,6 +18,7 @@ AREAS = (
     "pam.cli.memory_cmd",
     "pam.cli.serve_cmd",
     "pam.sim.cli",
+    "pam.cli.system2_cmd",
     "pam.eval.cli",
 )
 

@@ -1,0 +1,198 @@
+"""``pam predict`` and ``pam reflect``: System 2 on one day folder, offline."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+
+
+def _vlm_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--backend",
+        choices=("embedded", "vlm"),
+        default="embedded",
+        help="System 2 backend (default: embedded)",
+    )
+    p.add_argument(
+        "--vlm-url",
+        default="http://127.0.0.1:8000/v1",
+        help="OpenAI-compatible server (backend vlm)",
+    )
+    p.add_argument(
+        "--vlm-model", default="Qwen/Qwen3.5-27B-FP8", help="model name the server serves"
+    )
+    p.add_argument("--vlm-api-key", default="", help="Bearer token for the server, if it needs one")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "predict",
+        help="run the task predictor over every tick of a day folder",
+        description="Replay a day (pam.day/v1) tick by tick through System 2 and the hard safety "
+        "rules; write one JSON object per tick: t, task_index (-1 = NO_ACT), task, observation, "
+        "reasoning, error, dispatched, veto.",
+        epilog="example: pam predict --day runs/a/days/scenario_a/seed_0/days/day_01 --memory examples/memories/fsm_day5.yaml --out ticks.jsonl",
+    )
+    p.add_argument("--day", type=Path, required=True, help="the day folder")
+    p.add_argument("--memory", type=Path, help="memory file (.json/.yaml); none = zero-shot")
+    p.add_argument(
+        "--baseline",
+        choices=("zero_shot", "event_driven", "lit"),
+        help="a memory-free baseline instead",
+    )
+    p.add_argument("--out", type=Path, required=True, help="output .jsonl")
+    _vlm_args(p)
+    p.set_defaults(func=predict)
+
+    r = sub.add_parser(
+        "reflect",
+        help="build or update a memory from one day folder",
+        description="Build a memory from a day (no --memory) or update one (--memory), following "
+        "the reflector's rules; write it as JSON or YAML by --out's extension.",
+        epilog="example: pam reflect --day day_01 --kind fsm --out day1.yaml\n"
+        '         pam reflect --day day_02 --memory day1.yaml --kind fsm --feedback "don\'t bring me the milk" --out day2.yaml',
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    r.add_argument("--day", type=Path, required=True, help="the day folder")
+    r.add_argument("--memory", type=Path, help="the prior memory; absent = build from scratch")
+    r.add_argument("--kind", choices=("fsm", "list"), required=True)
+    r.add_argument("--feedback", default="", help="the person's feedback (authoritative)")
+    r.add_argument("--out", type=Path, required=True, help="output .json/.yaml/.yml")
+    _vlm_args(r)
+    r.set_defaults(func=reflect)
+
+
+def _load_day(path: Path, frames: bool):
+    from pam.sim.dataset import DayFormatError, load_day
+
+    try:
+        return load_day(path, check_frames=frames)
+    except DayFormatError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _load_memory(path: Path | None):
+    if path is None:
+        return None
+    from pam.memory import MemoryFormatError, MemoryValidationError, load
+
+    try:
+        return load(path)
+    except (MemoryFormatError, MemoryValidationError, ValueError, OSError) as exc:
+        raise CliError(str(exc).splitlines()[0] if isinstance(exc, OSError) else str(exc)) from None
+
+
+def _vlm_config(args, reflector: bool = False):
+    from pam.predictor.chat import VlmConfig
+
+    kw = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
+    return VlmConfig.for_reflector(**kw) if reflector else VlmConfig(**kw)
+
+
+def predict(args: argparse.Namespace) -> int:
+    from pam.eval.replay import DayReplay
+    from pam.predictor.safety import SafetyFilter
+
+    if args.memory and args.baseline:
+        raise CliError("--memory and --baseline exclude each other (baselines have no memory)")
+    needs_frames = args.backend == "vlm" or args.baseline == "event_driven"
+    day = _load_day(args.day, needs_frames)
+    memory = _load_memory(args.memory)
+    if needs_frames and not day.rendered:
+        raise CliError(
+            f"{args.day}: has no frames; the {args.backend if args.backend == 'vlm' else 'event_driven'} predictor needs them"
+        )
+    catalog = day.catalog
+    if args.backend == "vlm":
+        from pam.predictor.vlm import VlmPredictor
+
+        base = VlmPredictor(catalog, None if args.baseline else memory, _vlm_config(args))
+    else:
+        from pam.predictor.embedded import EmbeddedPredictor
+
+        base = EmbeddedPredictor(catalog, None if args.baseline else memory)
+    if args.baseline == "event_driven":
+        from pam.predictor.event_driven import EventDrivenPredictor
+
+        predictor = EventDrivenPredictor(catalog, base)
+    elif args.baseline == "lit":
+        from pam.predictor.lit import LitPredictor
+
+        predictor = LitPredictor(catalog)
+    else:
+        predictor = base
+    safety = SafetyFilter(catalog)
+    n = errors = fired = 0
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with args.out.open("w") as fh:
+        for tick in DayReplay(day, frames=needs_frames):
+            p = predictor.predict(tick.window)
+            d = safety.check(p, tick.facts)
+            ok = 0 <= p.task_index < len(catalog)
+            fh.write(json.dumps({
+                "t": tick.t,
+                "task_index": p.task_index,
+                "task": catalog[p.task_index].action if ok else None,
+                "observation": p.observation,
+                "reasoning": p.reasoning,
+                "error": p.error,
+                "dispatched": d.dispatch,
+                "veto": d.veto,
+            }) + "\n")  # fmt: skip
+            n += 1
+            errors += p.error is not None
+            fired += d.dispatch
+    print(f"{n} ticks, {fired} dispatched, {errors} errors -> {args.out}")
+    if args.backend == "vlm" and errors == n and n:
+        print("pam: every tick failed; is the VLM server up?", file=sys.stderr)
+        return EXIT_SERVER
+    return 0
+
+
+def reflect(args: argparse.Namespace) -> int:
+    from pam.memory import diff, format_of, save
+    from pam.reflector.reflection import DayMaterial
+    from pam.reflector.summary import day_summary
+
+    try:
+        format_of(args.out)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    day = _load_day(args.day, args.backend == "vlm")
+    prior = _load_memory(args.memory)
+    frames = [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
+    material = DayMaterial(
+        day=int(day.meta.get("day", 1)),
+        frames=frames,
+        summary=day_summary(day.actions),
+        feedback=args.feedback,
+        day_dir=day.path,
+    )
+    if args.backend == "vlm":
+        if not frames:
+            raise CliError(f"{args.day}: has no frames; the vlm reflector watches the day's video")
+        from pam.reflector.vlm import VlmReflector
+
+        reflector = VlmReflector(args.kind, _vlm_config(args, reflector=True), catalog=day.catalog)
+    else:
+        from pam.reflector.embedded import EmbeddedReflector
+
+        reflector = EmbeddedReflector(args.kind, day.catalog)
+    result = reflector.reflect(material, prior)
+    if result.memory is None:
+        raise CliError(f"reflection failed: {result.error}", EXIT_SERVER)
+    if result.error:
+        print(
+            f"pam: reflection failed ({result.error}); writing the prior memory unchanged",
+            file=sys.stderr,
+        )
+    save(result.memory, args.out)
+    print(diff(prior, result.memory).format(f"{args.memory or '(none)'} -> {args.out}"))
+    return 0 if result.error is None else EXIT_SERVER
+
+
+__all__ = ["EXIT_USAGE", "register"]

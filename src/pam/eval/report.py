@@ -1,0 +1,266 @@
+"""report.md and the PNG figures from a metrics.json document (``pam.metrics/v1``).
+
+``write_report(metrics, out_dir)`` writes ``out_dir/report.md`` with: the run's config;
+whether each of the paper's findings holds (``pam.eval.findings``) with its numbers;
+then per experiment and scenario a per-day table of every condition (P/R/F1 on T1-T6,
+NO_ACT P/R/F1, first-fire delay, model calls, wall time, memory rules, as mean +- std
+over seeds), a per-task table for the last day, the memory's evolution per day as text
+diffs for one chain (FSM memory, first seed; in a transfer experiment the evolving
+source memory) and that chain's last memory as YAML; the figures of ``pam.eval.plots``
+are written next to it as ``*.png`` and embedded with relative links.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from pam.eval import plots
+from pam.eval.findings import Finding, check_findings
+from pam.eval.plots import diff_from_dict
+from pam.memory import codec
+from pam.memory.diff import MemoryDiff
+from pam.memory.diff import diff as diff_memories
+
+# Per-day table columns: (metric, header, decimals).
+DAY_COLUMNS: tuple[tuple[str, str, int], ...] = (
+    ("precision", "P", 3),
+    ("recall", "R", 3),
+    ("f1", "F1", 3),
+    ("no_act_precision", "NO_ACT P", 3),
+    ("no_act_recall", "NO_ACT R", 3),
+    ("no_act_f1", "NO_ACT F1", 3),
+    ("first_fire_delay_s", "first-fire delay (s)", 2),
+    ("model_calls", "model calls", 0),
+    ("wall_s", "wall (s)", 2),
+    ("memory_rules", "memory rules", 1),
+)
+
+
+def pm(mean: float | None, std: float | None, nd: int = 3) -> str:
+    """'0.512 ± 0.034' (or 'n/a' when there is no value)."""
+    if mean is None:
+        return "n/a"
+    return f"{mean:.{nd}f} ± {(std or 0.0):.{nd}f}"
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower() or "x"
+
+
+def _md_escape(text: str) -> str:
+    return str(text).replace("|", "\\|")
+
+
+# --- memory diffs from records -------------------------------------------------------
+
+
+def chain_diffs(records: Sequence[dict[str, Any]]) -> list[tuple[int, MemoryDiff | None]]:
+    """(day, diff of the memory used that day vs the previous day's) for one chain.
+
+    Uses each record's ``memory_diff``; where that is missing, re-diffs consecutive
+    ``memory`` fields. None for a day without memory.
+    """
+    out: list[tuple[int, MemoryDiff | None]] = []
+    previous = None
+    for r in records:
+        mem = codec.from_dict(r["memory"]) if r.get("memory") else None
+        if r.get("memory_diff"):
+            out.append((r["day"], diff_from_dict(r["memory_diff"])))
+        elif mem is not None:
+            out.append((r["day"], diff_memories(previous, mem)))
+        else:
+            out.append((r["day"], None))
+        previous = mem if mem is not None else previous
+    return out
+
+
+# --- markdown pieces -----------------------------------------------------------------
+
+
+def _findings_md(findings: Sequence[Finding]) -> list[str]:
+    out = ["## Findings", ""]
+    if not findings:
+        return [*out, "No experiment in this run.", ""]
+    out.append(
+        "Each of the paper's qualitative findings, judged from the means over seeds "
+        "(thresholds in `pam.eval.findings`; never tuned to the expected answer)."
+    )
+    out.append("")
+    scope = None
+    for f in findings:
+        here = f"{f.experiment} / {f.scenario}"
+        if here != scope:
+            out += ["", f"### {here}", ""]
+            scope = here
+        out.append(f"- **{f.verdict}** - {f.claim or f.name} (`{f.name}`): {f.detail}")
+    out.append("")
+    counts = {v: sum(f.verdict == v for f in findings) for v in ("HOLDS", "DOES NOT HOLD")}
+    out.append(
+        f"Summary: {counts['HOLDS']} hold, {counts['DOES NOT HOLD']} do not hold, "
+        f"{sum(f.holds is None for f in findings)} not measured."
+    )
+    out.append("")
+    return out
+
+
+def day_table(by_cond: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """A markdown table: one row per condition x day, every metric as mean ± std."""
+    head = ["condition", "day", "seeds", *(h for _, h, _ in DAY_COLUMNS)]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for cond, rows in by_cond.items():
+        for a in rows:
+            cells = [
+                _md_escape(a.get("label") or cond),
+                str(a["day"]),
+                str(a.get("n_seeds", "")),
+                *(pm(a.get(f"{m}_mean"), a.get(f"{m}_std"), nd) for m, _, nd in DAY_COLUMNS),
+            ]
+            out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+def per_task_table(by_cond: dict[str, list[dict[str, Any]]], day: int) -> list[str]:
+    """A markdown table for ``day``: one row per class x condition with P, R, F1, support."""
+    aggs = {c: next((a for a in rows if a["day"] == day), None) for c, rows in by_cond.items()}
+    classes = plots.class_order(c for a in aggs.values() if a for c in a.get("per_class", {}))
+    out = [
+        "| class | condition | P | R | F1 | support |",
+        "|---|---|---|---|---|---|",
+    ]
+    for cls in classes:
+        for cond, a in aggs.items():
+            if a is None or cls not in a.get("per_class", {}):
+                continue
+            e = a["per_class"][cls]
+            out.append(
+                f"| {cls} | {_md_escape(a.get('label') or cond)} | "
+                f"{pm(e.get('precision_mean'), e.get('precision_std'))} | "
+                f"{pm(e.get('recall_mean'), e.get('recall_std'))} | "
+                f"{pm(e.get('f1_mean'), e.get('f1_std'))} | "
+                f"{pm(e.get('support_mean'), e.get('support_std'), 1)} |"
+            )
+    return out
+
+
+def _memory_md(records: Sequence[dict[str, Any]], experiment: str, scenario: str) -> list[str]:
+    condition = "source_evolving" if experiment.startswith("transfer:") else "fsm"
+    rs = plots.chain(records, experiment=experiment, scenario=scenario, condition=condition)
+    if not any(r.get("memory") or r.get("memory_diff") for r in rs):
+        return []
+    label = rs[0].get("label") or condition
+    out = [
+        f"### Memory evolution: {label}, seed {rs[0]['seed']}",
+        "",
+        "The memory used on each day, as changes from the previous day's (what that "
+        "night's reflection did; day 1: the initial memory). `+` added, `-` removed, "
+        "`~` changed (`+ or` an added trigger clause), `>` moved.",
+        "",
+    ]
+    for day, md in chain_diffs(rs):
+        if md is None:
+            out += [f"**Day {day}**: no memory.", ""]
+            continue
+        c = md.counts()
+        summary = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in c.items() if v)
+        out += [f"**Day {day}** ({summary or 'no changes'})", "", "```", md.format(), "```", ""]
+    last = rs[-1]
+    if last.get("memory"):
+        yaml_text = codec.dumps(codec.from_dict(last["memory"]), "yaml").rstrip()
+        out += [
+            f"The memory used on the last day (day {last['day']}), as YAML:",
+            "",
+            "```yaml",
+            yaml_text,
+            "```",
+            "",
+        ]
+    return out
+
+
+# --- the report ----------------------------------------------------------------------
+
+
+def _pairs(aggregates: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
+    return sorted(
+        {(a["experiment"], a["scenario"]) for a in aggregates},
+        key=lambda p: (p[0] != "main", p[0], p[1]),
+    )
+
+
+def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
+    """Write ``out_dir/report.md`` and its ``*.png`` figures; return the paths written."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records = list(metrics.get("records", []))
+    aggregates = list(metrics.get("aggregates", []))
+    written: list[Path] = []
+    findings = check_findings(aggregates)
+
+    md = ["# PAM evaluation report", ""]
+    seeds = sorted({r["seed"] for r in records})
+    md.append(
+        f"Schema `{metrics.get('schema', '?')}`; {len(records)} records, "
+        f"{len(aggregates)} aggregates; seeds {seeds or 'none'}; "
+        f"experiments: {', '.join(sorted({a['experiment'] for a in aggregates})) or 'none'}."
+    )
+    md += ["", "## Run configuration", ""]
+    config = metrics.get("config") or {}
+    md += ["```json", json.dumps(config, indent=2, sort_keys=True, default=str), "```", ""]
+    md += _findings_md(findings)
+
+    transfer_done = False
+    for exp, scen in _pairs(aggregates):
+        by_cond = plots.select(aggregates, exp, scen)
+        if exp.startswith("transfer:") and not transfer_done:
+            transfer_done = True
+            path = plots.plot_transfer(aggregates, out_dir / "transfer.png")
+            written.append(path)
+            md += [
+                "## Transfer (appendix D.2)",
+                "",
+                f"![Transfer: P, R, F1 on T1-T6 and first-fire delay]({path.name})",
+                "",
+            ]
+        slug = _slug(f"{exp}_{scen}")
+        md += [f"## {exp} / {scen}", ""]
+        days_png = plots.plot_days(aggregates, exp, scen, out_dir / f"days_{slug}.png")
+        task_png = plots.plot_per_task(aggregates, exp, scen, out_dir / f"per_task_{slug}.png")
+        written += [days_png, task_png]
+        md += [
+            f"![Per-day P/R/F1 on T1-T6 and NO_ACT, first-fire delay]({days_png.name})",
+            "",
+            "### Per day (mean ± std over seeds; P/R/F1 macro over T1-T6)",
+            "",
+            *day_table(by_cond),
+            "",
+        ]
+        all_days = sorted({a["day"] for rows in by_cond.values() for a in rows})
+        if all_days:
+            md += [
+                f"### Per task, day {all_days[-1]}",
+                "",
+                *per_task_table(by_cond, all_days[-1]),
+                "",
+                f"![Per-task P/R/F1, first and last day]({task_png.name})",
+                "",
+            ]
+        mem_md = _memory_md(records, exp, scen)
+        if mem_md:
+            condition = "source_evolving" if exp.startswith("transfer:") else "fsm"
+            mem_png = plots.plot_memory_evolution(
+                records,
+                out_dir / f"memory_{slug}.png",
+                experiment=exp,
+                scenario=scen,
+                condition=condition,
+            )
+            written.append(mem_png)
+            md += [f"![Memory changes and size per day]({mem_png.name})", "", *mem_md]
+
+    report = out_dir / "report.md"
+    report.write_text("\n".join(md).rstrip() + "\n")
+    return [report, *written]
