@@ -1,0 +1,1 @@
+"""The task predictor service: ``pam serve predictor``."""

@@ -1,0 +1,83 @@
+"""The options of ``pam serve predictor`` (imported by ``pam.cli.serve_cmd``; keep it light)."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam_predictor_service.config import PredictorServiceConfig
+
+
+def _serve(args: argparse.Namespace) -> int:
+    try:
+        config = PredictorServiceConfig(
+            routine=args.routine,
+            robot=args.robot,
+            memory_addr=args.memory_addr,
+            memory_user=args.memory_user,
+            memory_name=args.memory_name,
+            executor_addr=args.executor_addr,
+            backend=args.backend,
+            vlm_url=args.vlm_url,
+            vlm_model=args.vlm_model,
+            vlm_api_key=args.vlm_api_key,
+            unhealthy_after=args.unhealthy_after,
+            max_ticks=args.max_ticks,
+            zenoh=zenoh_config_from_args(args),
+        )
+    except ValueError as exc:
+        raise CliError(f"serve predictor: {exc}", EXIT_USAGE) from None
+    from pam_predictor_service.service import PredictorService
+
+    try:
+        with stop_on_signals() as stop:
+            return PredictorService(config, stop).run()
+    except (KeyError, FileNotFoundError) as exc:
+        raise CliError(f"serve predictor: {exc}", EXIT_USAGE) from None
+    except (OSError, RuntimeError) as exc:
+        raise CliError(f"serve predictor: {exc}", EXIT_SERVER) from None
+
+
+def register(services: argparse._SubParsersAction) -> None:
+    p = services.add_parser(
+        "predictor",
+        help="System 2: 1 Hz decisions from the feed, scene events and the memory",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.fill(
+            "Tick once per simulated second of the shared clock; read the memory once and follow "
+            "the memory service's watch stream; decide with the embedded or vlm backend; apply the "
+            "hard safety rules; dispatch to the executor; publish every decision on "
+            "pam/<robot>/predictor/decision. Withdraws its liveliness token while the backend fails."
+        ),
+        epilog="examples:\n"
+        "  pam serve predictor --memory-addr 127.0.0.1:50051 --executor-addr 127.0.0.1:50061\n"
+        "  pam serve predictor --backend vlm --vlm-url http://gpu:8000/v1 --memory-addr mem:50051",
+    )
+    p.add_argument(
+        "--routine",
+        default="scenario_a",
+        metavar="NAME|FILE",
+        help="routine whose catalogue to use",
+    )
+    p.add_argument("--memory-addr", metavar="HOST:PORT", help="memory service (absent: zero-shot)")
+    p.add_argument("--memory-user", default="demo", help="whose memory (default %(default)s)")
+    p.add_argument("--memory-name", default="fsm", help="which memory (default %(default)s)")
+    p.add_argument(
+        "--executor-addr", metavar="HOST:PORT", help="executor service (absent: never dispatch)"
+    )
+    p.add_argument("--backend", choices=("embedded", "vlm"), default="embedded")
+    p.add_argument("--vlm-url", default="http://127.0.0.1:8000/v1")
+    p.add_argument("--vlm-model", default="Qwen/Qwen3.5-27B-FP8")
+    p.add_argument("--vlm-api-key", default="")
+    p.add_argument(
+        "--unhealthy-after",
+        type=int,
+        default=5,
+        metavar="N",
+        help="errors in a row before reporting unhealthy",
+    )
+    p.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks (tests)")
+    add_zenoh_arguments(p)
+    p.set_defaults(func=_serve)

@@ -1,0 +1,36 @@
+"""The predictor service's configuration, validated where it is built."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pam.bus.session import ZenohConfig
+
+
+@dataclass(frozen=True)
+class PredictorServiceConfig:
+    routine: str = "scenario_a"  # whose task catalogue to use (a shipped name or a file)
+    robot: str = "desk"  # the robot name in every Zenoh key
+    memory_addr: str | None = None  # memory service HOST:PORT; None: no memory (zero-shot)
+    memory_user: str = "demo"
+    memory_name: str = "fsm"
+    executor_addr: str | None = None  # executor service HOST:PORT; None: decide, never dispatch
+    backend: str = "embedded"  # "embedded" (scene events + embeddings) or "vlm"
+    vlm_url: str = "http://127.0.0.1:8000/v1"
+    vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
+    vlm_api_key: str = ""
+    unhealthy_after: int = 5  # consecutive backend errors before the liveliness token is withdrawn
+    max_ticks: int | None = None  # stop after this many ticks (tests, CI)
+    zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+
+    def __post_init__(self) -> None:
+        if self.backend not in ("embedded", "vlm"):
+            raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        for name in ("memory_addr", "executor_addr"):
+            addr = getattr(self, name)
+            if addr is not None and (":" not in addr or not addr.rsplit(":", 1)[1].isdigit()):
+                raise ValueError(f"{name} must be HOST:PORT, got {addr!r}")
+        if self.unhealthy_after < 1:
+            raise ValueError(f"unhealthy_after must be at least 1, got {self.unhealthy_after}")
+        if self.max_ticks is not None and self.max_ticks < 1:
+            raise ValueError(f"max_ticks must be at least 1, got {self.max_ticks}")

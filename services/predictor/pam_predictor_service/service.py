@@ -1,0 +1,215 @@
+"""The predictor service: the same ``PredictorLoop`` the tests drive, fed from Zenoh.
+
+It follows the shared clock (robot_sim's ClockTick), ticks once per simulated second,
+reads the memory once and then follows the memory service's watch stream, dispatches to
+the executor over gRPC, and publishes every decision. When the backend keeps failing
+(a VLM server down or slow) it keeps answering NO_ACT and withdraws its liveliness token
+until the backend recovers; when the memory or executor service is down it keeps going
+and reconnects.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+from pam.bus import keys
+from pam.bus.clock import RemoteClock
+from pam.bus.service import declare_health
+from pam.bus.session import open_session, publish, subscribe
+from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
+from pam.predictor.loop import DecisionRecord, PredictorLoop, TickInputs, state_from_pb
+from pam.predictor.prediction import SceneEvent
+from pam.sim.routine import load_routine
+from pam.v1 import common_pb2, decision_pb2, perception_pb2
+from pam_predictor_service.config import PredictorServiceConfig
+
+log = logging.getLogger("pam.predictor")
+
+
+class PredictorService:
+    def __init__(self, config: PredictorServiceConfig, stop: threading.Event) -> None:
+        self.config = config
+        self.stop = stop
+        self.catalog = load_routine(config.routine).catalog
+        self.inputs = TickInputs()
+        self.clock = RemoteClock()
+        self.memory_version = ""
+        self.ticks = 0
+        self._day = 0
+        self.predictor = self._make_predictor()
+
+    def _make_predictor(self):
+        if self.config.backend == "vlm":
+            from pam.predictor.chat import VlmConfig
+            from pam.predictor.vlm import VlmPredictor
+
+            c = self.config
+            return VlmPredictor(
+                self.catalog,
+                None,
+                VlmConfig(base_url=c.vlm_url, model=c.vlm_model, api_key=c.vlm_api_key),
+            )
+        from pam.predictor.embedded import EmbeddedPredictor
+
+        return EmbeddedPredictor(self.catalog, None)
+
+    # --- memory ------------------------------------------------------------------------
+
+    def _follow_memory(self) -> None:
+        """Get the memory once, then every new version; reconnect when the service is down."""
+        from pam.memory.client import RemoteMemoryStore
+
+        key = MemoryKey(self.config.memory_user, self.config.memory_name)
+        after = 0
+        while not self.stop.is_set():
+            store = RemoteMemoryStore(self.config.memory_addr, timeout=5.0)
+            try:
+                for event in store.watch(key, after_version=after, stop=self.stop):
+                    if isinstance(event, MemoryDeleted):
+                        self.predictor.set_memory(None)
+                        self.memory_version, after = "", 0
+                        break
+                    self.predictor.set_memory(event.memory)
+                    after = event.info.version
+                    self.memory_version = f"{key.user}/{key.name}@{after}"
+                    log.info("memory %s", self.memory_version)
+            except NotFound:
+                pass  # not written yet: zero-shot until the reflector writes one
+            except StoreError as exc:
+                log.warning("memory service: %s; retrying", exc)
+            finally:
+                store.close()
+            self.stop.wait(1.0)
+
+    # --- executor ----------------------------------------------------------------------
+
+    def _executor(self):
+        if not self.config.executor_addr:
+            return None
+        from pam.executor.client import RemoteExecutor
+
+        return RemoteExecutor(self.config.executor_addr, self.catalog, timeout=5.0)
+
+    def _follow_tasks(self, executor, loop: PredictorLoop) -> None:
+        while not self.stop.is_set():
+            try:
+                stream = executor.watch()
+                for status in stream:
+                    if self.stop.is_set():
+                        break
+                    if status.phase.terminal:
+                        loop.task_finished(status.task_id)
+            except Exception as exc:  # the executor is down: retry, the loop backs off meanwhile
+                log.warning("executor status stream: %s", exc)
+            self.stop.wait(1.0)
+
+    # --- bus -----------------------------------------------------------------------------
+
+    def _on_event(self, msg: perception_pb2.SceneEvent) -> None:
+        self.inputs.add_event(
+            SceneEvent(
+                t=msg.time.t_s,
+                caption=msg.caption,
+                kind=msg.kind,
+                actor=msg.actor,
+                objects=tuple(msg.objects),
+            )
+        )
+
+    def _publish(self, session, record: DecisionRecord) -> None:
+        msg = decision_pb2.Decision(
+            time=common_pb2.SimTime(day=self.clock.day, t_s=record.t),
+            observation=record.observation,
+            reasoning=record.reasoning,
+            task_index=record.task_index,
+            action=record.action,
+            error=record.error or "",
+            fsm_state=record.fsm_state or "",
+            memory_version=self.memory_version,
+            dispatched=record.dispatched,
+            veto=record.veto or "",
+        )
+        publish(session, keys.DECISION.key(self.config.robot), msg)
+
+    def run(self) -> int:
+        c = self.config
+        robot = c.robot
+        executor = self._executor()
+        with open_session(c.zenoh) as session:
+            subs = [
+                subscribe(session, keys.CLOCK.key(robot), common_pb2.ClockTick, self.clock.on_tick),
+                subscribe(
+                    session, keys.SCENE_EVENTS.key(robot), perception_pb2.SceneEvent, self._on_event
+                ),
+                subscribe(
+                    session,
+                    keys.SCENE_STATE.key(robot),
+                    perception_pb2.SceneState,
+                    lambda m: self.inputs.set_state(state_from_pb(m)),
+                ),
+                subscribe(
+                    session,
+                    keys.CAMERA_FEED.key(robot),
+                    perception_pb2.Frame,
+                    lambda m: self.inputs.add_frame(m.time.t_s, m.data),
+                ),
+            ]
+            loop = PredictorLoop(self.catalog, self.predictor, self.inputs, executor=executor,
+                                 on_decision=lambda r: self._publish(session, r))  # fmt: skip
+            threads = []
+            if c.memory_addr:
+                threads.append(
+                    threading.Thread(target=self._follow_memory, daemon=True, name="memory")
+                )
+            if executor is not None:
+                threads.append(
+                    threading.Thread(
+                        target=self._follow_tasks, args=(executor, loop), daemon=True, name="tasks"
+                    )
+                )
+            for t in threads:
+                t.start()
+            token = declare_health(session, robot, "predictor")
+            print(
+                f"predictor service running for robot {robot!r} ({c.backend} backend)", flush=True
+            )
+            try:
+                self._tick_loop(loop, session, token)
+            finally:
+                if token is not None:
+                    token.undeclare()
+                for s in subs:
+                    s.undeclare()
+                if executor is not None:
+                    executor.close()
+        return 0
+
+    def _tick_loop(self, loop: PredictorLoop, session, token) -> None:
+        next_t: float | None = None
+        healthy = True
+        while not self.stop.is_set():
+            if not self.clock.wait_synced(0.1):
+                continue
+            day, now = self.clock.day, self.clock.now()
+            if day != self._day:  # a new day: start over
+                self._day, next_t = day, float(int(now))
+                self.predictor.reset()
+                self.inputs.clear()
+            if next_t is None or now < next_t:
+                time.sleep(0.005)
+                continue
+            loop.tick(next_t)
+            next_t += 1.0
+            self.ticks += 1
+            if self.config.max_ticks and self.ticks >= self.config.max_ticks:
+                return
+            failing = loop.consecutive_errors >= self.config.unhealthy_after
+            if failing and healthy:
+                log.warning("backend failing: withdrawing the liveliness token")
+                token.undeclare()
+                healthy = False
+            elif not failing and not healthy:
+                token = declare_health(session, self.config.robot, "predictor")
+                healthy = True

@@ -1,0 +1,1 @@
+"""The reflector service: ``pam serve reflector``."""

@@ -1,0 +1,76 @@
+"""The options of ``pam serve reflector`` (imported by ``pam.cli.serve_cmd``; keep it light)."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam_reflector_service.config import ReflectorServiceConfig
+
+
+def _serve(args: argparse.Namespace) -> int:
+    try:
+        config = ReflectorServiceConfig(
+            memory_addr=args.memory_addr,
+            routine=args.routine,
+            robot=args.robot,
+            memory_user=args.memory_user,
+            memory_name=args.memory_name,
+            kind=args.kind,
+            backend=args.backend,
+            vlm_url=args.vlm_url,
+            vlm_model=args.vlm_model,
+            vlm_api_key=args.vlm_api_key,
+            memory_token=args.memory_token,
+            max_days=args.max_days,
+            zenoh=zenoh_config_from_args(args),
+        )
+    except ValueError as exc:
+        raise CliError(f"serve reflector: {exc}", EXIT_USAGE) from None
+    from pam_reflector_service.service import ReflectorService
+
+    try:
+        with stop_on_signals() as stop:
+            return ReflectorService(config, stop).run()
+    except (KeyError, FileNotFoundError) as exc:
+        raise CliError(f"serve reflector: {exc}", EXIT_USAGE) from None
+    except (OSError, RuntimeError) as exc:
+        raise CliError(f"serve reflector: {exc}", EXIT_SERVER) from None
+
+
+def register(services: argparse._SubParsersAction) -> None:
+    p = services.add_parser(
+        "reflector",
+        help="rewrites the memory at the end of each day",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.fill(
+            "Wait for pam/<robot>/day/end; reflect on that day's recording folder (with the day's "
+            "dispatched decisions and the person's feedback) and write the new memory version "
+            "through the memory service, author 'reflector'."
+        ),
+        epilog="example:\n  pam serve reflector --memory-addr 127.0.0.1:50051 --kind fsm",
+    )
+    p.add_argument("--memory-addr", required=True, metavar="HOST:PORT", help="memory service")
+    p.add_argument(
+        "--memory-token", help="bearer token for writes, if the memory service needs one"
+    )
+    p.add_argument(
+        "--routine",
+        default="scenario_a",
+        metavar="NAME|FILE",
+        help="routine whose catalogue rules use",
+    )
+    p.add_argument("--memory-user", default="demo")
+    p.add_argument("--memory-name", default="fsm")
+    p.add_argument(
+        "--kind", choices=("fsm", "list"), default="fsm", help="kind to build when there is none"
+    )
+    p.add_argument("--backend", choices=("embedded", "vlm"), default="embedded")
+    p.add_argument("--vlm-url", default="http://127.0.0.1:8000/v1")
+    p.add_argument("--vlm-model", default="Qwen/Qwen3.5-27B-FP8")
+    p.add_argument("--vlm-api-key", default="")
+    p.add_argument("--max-days", type=int, metavar="N", help="stop after reflecting N days (tests)")
+    add_zenoh_arguments(p)
+    p.set_defaults(func=_serve)

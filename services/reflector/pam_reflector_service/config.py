@@ -1,0 +1,34 @@
+"""The reflector service's configuration, validated where it is built."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pam.bus.session import ZenohConfig
+
+
+@dataclass(frozen=True)
+class ReflectorServiceConfig:
+    memory_addr: str  # memory service HOST:PORT (where new versions are written)
+    routine: str = "scenario_a"  # whose task catalogue rules must use
+    robot: str = "desk"
+    memory_user: str = "demo"
+    memory_name: str = "fsm"
+    kind: str = "fsm"  # the memory kind to build when none exists yet
+    backend: str = "embedded"
+    vlm_url: str = "http://127.0.0.1:8000/v1"
+    vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
+    vlm_api_key: str = ""
+    memory_token: str | None = None  # bearer token when the memory service guards writes
+    max_days: int | None = None  # stop after reflecting this many days (tests, demo)
+    zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+
+    def __post_init__(self) -> None:
+        if ":" not in self.memory_addr or not self.memory_addr.rsplit(":", 1)[1].isdigit():
+            raise ValueError(f"memory_addr must be HOST:PORT, got {self.memory_addr!r}")
+        if self.kind not in ("fsm", "list"):
+            raise ValueError(f"kind must be 'fsm' or 'list', got {self.kind!r}")
+        if self.backend not in ("embedded", "vlm"):
+            raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.max_days is not None and self.max_days < 1:
+            raise ValueError(f"max_days must be at least 1, got {self.max_days}")

@@ -1,0 +1,166 @@
+"""The reflector service: when a day ends, rewrite the memory from that day.
+
+It listens for ``DayEnd`` (robot_sim, or the camera once it has finalised its recording),
+collects the day's dispatched decisions from the predictor's stream, and then runs the
+same reflector the evaluation uses. The new memory is written as a new version with
+optimistic concurrency (a person's edit in between is not overwritten: the reflection is
+redone on top of it). A day whose reflection could not be written (the memory service
+down) stays queued and is retried, so no day is lost.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from pathlib import Path
+
+from pam.bus import keys
+from pam.bus.service import declare_health
+from pam.bus.session import open_session, subscribe
+from pam.memory import diff
+from pam.memory.store import MemoryKey, NotFound, StoreError, VersionConflict
+from pam.reflector.reflection import DayMaterial
+from pam.reflector.summary import day_summary
+from pam.sim.dataset import DayFormatError, load_day
+from pam.sim.routine import load_routine
+from pam.v1 import decision_pb2
+from pam_reflector_service.config import ReflectorServiceConfig
+
+log = logging.getLogger("pam.reflector")
+
+
+class ReflectorService:
+    def __init__(self, config: ReflectorServiceConfig, stop: threading.Event) -> None:
+        self.config = config
+        self.stop = stop
+        self.catalog = load_routine(config.routine).catalog
+        self.days: queue.Queue[decision_pb2.DayEnd] = queue.Queue()
+        self._decisions: dict[int, list[tuple[float, int]]] = {}
+        self._lock = threading.Lock()
+        self.reflected = 0
+        self.reflector = self._make_reflector()
+
+    def _make_reflector(self):
+        c = self.config
+        if c.backend == "vlm":
+            from pam.predictor.chat import VlmConfig
+            from pam.reflector.vlm import VlmReflector
+
+            cfg = VlmConfig.for_reflector(
+                base_url=c.vlm_url, model=c.vlm_model, api_key=c.vlm_api_key
+            )
+            return VlmReflector(c.kind, cfg, catalog=self.catalog)
+        from pam.reflector.embedded import EmbeddedReflector
+
+        return EmbeddedReflector(c.kind, self.catalog)
+
+    def _on_decision(self, msg: decision_pb2.Decision) -> None:
+        if msg.dispatched:
+            with self._lock:
+                self._decisions.setdefault(msg.time.day, []).append((msg.time.t_s, msg.task_index))
+
+    def reflect_day(self, end: decision_pb2.DayEnd) -> bool:
+        """Reflect one finished day; False when it must be retried later."""
+        from pam.memory.client import RemoteMemoryStore
+
+        c = self.config
+        key = MemoryKey(c.memory_user, c.memory_name)
+        try:
+            day = load_day(Path(end.recording_dir), check_frames=c.backend == "vlm")
+        except DayFormatError as exc:
+            log.error(
+                "day %d: cannot reflect on %s: %s (skipped)", end.time.day, end.recording_dir, exc
+            )
+            return True
+        with self._lock:
+            decisions = self._decisions.pop(end.time.day, [])
+        frames = [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
+        material = DayMaterial(
+            day=max(1, end.time.day),
+            frames=frames,
+            summary=day_summary(day.actions, decisions, self.catalog),
+            feedback=end.feedback,
+            day_dir=day.path,
+            decisions=decisions,
+        )
+        store = RemoteMemoryStore(c.memory_addr, token=c.memory_token, timeout=10.0)
+        try:
+            for _ in range(3):  # a concurrent write by a person: reflect again on top of it
+                try:
+                    current = store.get(key)
+                    prior, version = current.memory, current.info.version
+                except NotFound:
+                    prior, version = None, 0
+                result = self.reflector.reflect(material, prior)
+                if result.memory is None or result.error:
+                    log.error(
+                        "day %d: reflection failed (%s); the memory is unchanged",
+                        end.time.day,
+                        result.error,
+                    )
+                    return True
+                reason = f"reflection after day {end.time.day}"
+                try:
+                    if version == 0:
+                        store.create(key, result.memory, author="reflector", reason=reason)
+                    else:
+                        store.update(
+                            key,
+                            result.memory,
+                            expected_version=version,
+                            author="reflector",
+                            reason=reason,
+                        )
+                except VersionConflict:
+                    continue
+                print(
+                    diff(prior, result.memory).format(f"memory after day {end.time.day}"),
+                    flush=True,
+                )
+                self.reflected += 1
+                return True
+            return False
+        except StoreError as exc:
+            with self._lock:
+                self._decisions.setdefault(end.time.day, []).extend(decisions)
+            log.warning("day %d: memory service: %s; will retry", end.time.day, exc)
+            return False
+        finally:
+            store.close()
+
+    def run(self) -> int:
+        c = self.config
+        with open_session(c.zenoh) as session:
+            subs = [
+                subscribe(
+                    session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
+                ),
+                subscribe(session, keys.DAY_END.key(c.robot), decision_pb2.DayEnd, self.days.put),
+            ]
+            token = declare_health(session, c.robot, "reflector")
+            print(
+                f"reflector service running for robot {c.robot!r} ({c.backend}, {c.kind})",
+                flush=True,
+            )
+            try:
+                while not self.stop.is_set():
+                    try:
+                        end = self.days.get(timeout=0.2)
+                    except queue.Empty:
+                        continue
+                    if not end.recording_dir:
+                        log.warning(
+                            "day %d ended without a recording folder; nothing to reflect on",
+                            end.time.day,
+                        )
+                        continue
+                    while not self.reflect_day(end) and not self.stop.wait(1.0):
+                        pass
+                    if c.max_days and self.reflected >= c.max_days:
+                        break
+            finally:
+                token.undeclare()
+                for s in subs:
+                    s.undeclare()
+        return 0

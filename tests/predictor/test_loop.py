@@ -1,0 +1,139 @@
+"""The run-time loop: windows from buffered bus inputs, safety, dispatch, no pile-up."""
+
+from dataclasses import dataclass
+
+from pam.memory import NO_ACT, ListMemory, Rule, builtin_catalog
+from pam.predictor.embedded import EmbeddedPredictor
+from pam.predictor.loop import PredictorLoop, TickInputs, state_from_pb
+from pam.predictor.prediction import SceneEvent
+from pam.v1 import perception_pb2
+
+CAT = builtin_catalog("scenario_a")
+MILK = "Pick up the milk and place it next to the person."
+
+
+@dataclass
+class Status:
+    task_id: str
+    phase: str
+    reason: str = ""
+
+
+class FakeExecutor:
+    """A full stand-in for System 1: accepts one task at a time, can refuse or be down."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, int]] = []
+        self.down = False
+        self.running: str | None = None
+
+    def dispatch(self, action, task_index=-1, request_id="", reason=""):
+        if self.down:
+            raise ConnectionError("executor unavailable")
+        self.calls.append((action, task_index))
+        if self.running is not None:
+            return Status(request_id, "refused", "busy: another task is running")
+        if CAT.index_of(action) != task_index:
+            return Status(request_id, "refused", "index mismatch")
+        self.running = request_id
+        return Status(request_id, "accepted")
+
+    def finish(self):
+        done, self.running = self.running, None
+        return done
+
+
+def state(milk_place="storage", holding=()):
+    return {
+        "person": {"posture": "seated", "activity": "pouring", "holding": list(holding)},
+        "objects": [{"name": "milk", "place": milk_place, "touched_by_person": "milk" in holding}],
+    }
+
+
+def make_loop(executor):
+    memory = ListMemory(rules=(Rule("Person starts pouring cereal into the bowl", MILK),))
+    inputs = TickInputs()
+    decisions = []
+    loop = PredictorLoop(
+        CAT,
+        EmbeddedPredictor(CAT, memory),
+        inputs,
+        executor=executor,
+        on_decision=decisions.append,
+        backoff_ticks=3,
+    )
+    return loop, inputs, decisions
+
+
+def test_dispatches_once_and_not_again_while_running():
+    ex = FakeExecutor()
+    loop, inputs, decisions = make_loop(ex)
+    inputs.set_state(state())
+    inputs.add_event(
+        SceneEvent(t=10.0, caption="Person begins to pour the cereal into the bowl", actor="person")
+    )
+    for t in range(10, 15):
+        loop.tick(float(t))
+    assert [d.task_index for d in decisions] == [1] * 5
+    assert [d.dispatched for d in decisions] == [True, False, False, False, False]
+    assert "already running" in decisions[1].veto
+    assert len(ex.calls) == 1
+    loop.task_finished(ex.finish())
+    assert loop.tick(15.0).dispatched
+
+
+def test_safety_blocks_held_and_satisfied_objects():
+    ex = FakeExecutor()
+    loop, inputs, _ = make_loop(ex)
+    inputs.add_event(
+        SceneEvent(t=10.0, caption="Person starts pouring cereal into the bowl", actor="person")
+    )
+    inputs.set_state(state(milk_place="hand", holding=("milk",)))
+    d = loop.tick(11.0)
+    assert not d.dispatched and "holding" in d.veto
+    inputs.set_state(state(milk_place="near_person"))
+    d = loop.tick(12.0)
+    assert not d.dispatched and "already next to the person" in d.veto
+    assert ex.calls == []
+
+
+def test_a_dead_executor_is_visible_and_does_not_pile_up():
+    ex = FakeExecutor()
+    ex.down = True
+    loop, inputs, _ = make_loop(ex)
+    inputs.set_state(state())
+    inputs.add_event(
+        SceneEvent(t=10.0, caption="Person starts pouring cereal into the bowl", actor="person")
+    )
+    out = [loop.tick(float(t)) for t in range(10, 16)]
+    assert out[0].error.startswith("dispatch_failed") and not out[0].dispatched
+    assert all("backing off" in (d.veto or "") for d in out[1:4])  # no calls during the backoff
+    assert loop.dispatch_failures == 2  # tick 10 and, after three quiet ticks, tick 14
+    ex.down = False
+    assert not out[-1].dispatched
+
+
+def test_window_has_events_frames_and_an_ongoing_caption():
+    inputs = TickInputs()
+    for t in range(0, 12):
+        inputs.add_frame(float(t), bytes([t]))
+    inputs.add_event(SceneEvent(t=1.0, caption="old", actor="person"))
+    inputs.add_event(SceneEvent(t=8.0, caption="recent", actor="person"))
+    inputs.set_state(state(holding=("milk",)))
+    w = inputs.window(11.0)
+    assert [e.caption for e in w.events][:1] == ["recent"]
+    assert w.events[-1].caption == "Person is pouring, holding the milk"
+    assert w.frames == (bytes([3]), bytes([5]), bytes([7]), bytes([9]), bytes([11]))
+
+
+def test_state_from_pb_matches_the_state_jsonl_shape():
+    msg = perception_pb2.SceneState()
+    msg.person.posture, msg.person.activity = "seated", "eating"
+    msg.person.holding.append("bowl")
+    o = msg.objects.add(
+        name="milk", place=perception_pb2.OBJECT_PLACE_NEAR_PERSON, touched_by_person=False
+    )
+    o.pose.position.x = 0.3
+    s = state_from_pb(msg)
+    assert s["objects"][0]["place"] == "near_person" and s["person"]["holding"] == ["bowl"]
+    assert NO_ACT == -1
