@@ -1,0 +1,82 @@
+"""The options of ``pam serve executor``; imported by ``pam.cli.serve_cmd`` (keep it light:
+MuJoCo, gRPC and torch load only when the service runs)."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from pathlib import Path
+
+from pam.bus.service import add_zenoh_arguments, zenoh_config_from_args
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam_executor_service.config import DEFAULT_ADDR, POLICIES, ExecutorServiceConfig
+
+
+def config_from_args(args: argparse.Namespace) -> ExecutorServiceConfig:
+    """The validated config the flags describe (ValueError naming the bad value)."""
+    return ExecutorServiceConfig(
+        addr=args.addr,
+        scenario=args.scenario,
+        policy=args.policy,
+        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+        device=args.device,
+        seed=args.seed,
+        max_task_time=args.max_task_time,
+        max_workers=args.max_workers,
+        grace_s=args.grace,
+        world=args.world,
+        robot=args.robot,
+        zenoh=zenoh_config_from_args(args),
+    )
+
+
+def _serve(args: argparse.Namespace) -> int:
+    try:
+        config = config_from_args(args)
+    except ValueError as exc:
+        raise CliError(f"serve executor: {exc}", EXIT_USAGE) from None
+    from pam_executor_service.server import run
+
+    try:
+        return run(config)
+    except (OSError, RuntimeError, ValueError) as exc:  # CheckpointError is a ValueError
+        raise CliError(f"serve executor: {exc}", EXIT_SERVER) from None
+
+
+def register(services: argparse._SubParsersAction) -> None:
+    """Add ``executor`` to the ``pam serve`` subparsers."""
+    p = services.add_parser(
+        "executor",
+        help="the executor service: System 1 task dispatch over gRPC",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.fill(
+            "Serve pam.v1.ExecutorService (with grpc.health.v1 health checking and server "
+            "reflection) on ADDR. Tasks of the scenario's catalogue run on the simulated FR3 "
+            "at a standalone tabletop (physics in this process), with the embedded skill "
+            "controller or a LeRobot checkpoint. Prints 'executor service listening on "
+            "HOST:PORT' once it accepts calls."
+        ),
+        epilog="examples:\n"
+        f"  pam serve executor --addr {DEFAULT_ADDR}\n"
+        "  pam serve executor --policy lerobot --checkpoint outputs/pretrained_model\n"
+        "  pam serve executor --world robot_sim --zenoh-connect tcp/127.0.0.1:7447",
+    )
+    p.add_argument("--addr", default=DEFAULT_ADDR, metavar="HOST:PORT", help="where to listen")
+    p.add_argument(
+        "--world",
+        default="tabletop",
+        choices=("tabletop", "robot_sim"),
+        help="tabletop: the standalone FR3 scene in this process; robot_sim: the simulated desk over Zenoh",
+    )
+    p.add_argument("--scenario", default="scenario_a", help="catalogue and tabletop objects")
+    p.add_argument("--policy", default="skill", choices=POLICIES, help="which policy")
+    p.add_argument("--checkpoint", metavar="DIR", help="LeRobot pretrained_model directory")
+    p.add_argument("--device", default="cpu", help="torch device of a LeRobot policy")
+    p.add_argument("--seed", type=int, default=None, help="jitter the objects' start poses")
+    p.add_argument("--max-task-time", type=float, default=40.0, metavar="S", help="per task")
+    p.add_argument("--max-workers", type=int, default=16, metavar="N", help="worker threads")
+    p.add_argument(
+        "--grace", type=float, default=2.0, metavar="S", help="seconds in-flight calls get on stop"
+    )
+    add_zenoh_arguments(p)
+    p.set_defaults(func=_serve)

@@ -1,0 +1,93 @@
+"""``ExecutorServiceConfig``: everything the executor service needs, validated on construction."""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pam.bus.session import ZenohConfig
+
+DEFAULT_ADDR = "127.0.0.1:50061"
+SCENARIOS = ("scenario_a", "scenario_b")  # the shipped catalogues with a standalone tabletop
+POLICIES = ("skill", "lerobot")
+WORLDS = ("tabletop", "robot_sim")
+
+
+def split_addr(addr: str) -> tuple[str, int]:
+    """'HOST:PORT' -> (host, port); ValueError naming the bad value otherwise."""
+    host, sep, port = addr.rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"addr must be HOST:PORT (e.g. {DEFAULT_ADDR}), got {addr!r}")
+    try:
+        number = int(port)
+    except ValueError:
+        raise ValueError(f"addr port must be a number, got {port!r} in {addr!r}") from None
+    if not 0 <= number <= 65535:
+        raise ValueError(f"addr port must be between 0 and 65535, got {number}")
+    return host, number
+
+
+def _one_of(name: str, value: str, known: tuple[str, ...]) -> None:
+    if value not in known:
+        close = difflib.get_close_matches(value, known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"{name} must be one of {', '.join(known)}, got {value!r}{hint}")
+
+
+@dataclass(frozen=True)
+class ExecutorServiceConfig:
+    """Settings of one executor service process.
+
+    Example: ``ExecutorServiceConfig(addr="127.0.0.1:0", policy="lerobot",
+    checkpoint=Path("outputs/train/pretrained_model"))``.
+    """
+
+    # Where to listen. Loopback by default: dispatch moves a real arm in deployment.
+    addr: str = DEFAULT_ADDR
+    # The task catalogue, and the tabletop objects that go with it.
+    scenario: str = "scenario_a"
+    # 'skill' (the embedded controller, no model) or 'lerobot' (a checkpoint directory).
+    policy: str = "skill"
+    # A LeRobot pretrained_model directory (config.json, model.safetensors, processors).
+    checkpoint: Path | None = None
+    # Torch device of the LeRobot policy ('cpu', 'cuda'); the skill ignores it.
+    device: str = "cpu"
+    # Jitters the objects' start poses; None keeps the nominal layout.
+    seed: int | None = None
+    # Simulated seconds a task may take before it fails with a timeout.
+    max_task_time: float = 40.0
+    # Worker threads. Each open WatchTasks stream holds one for its whole life.
+    max_workers: int = 16
+    # Seconds in-flight calls get to finish on SIGTERM/SIGINT before they are cancelled.
+    grace_s: float = 2.0
+    # 'tabletop': the standalone FR3 scene, physics in this process. 'robot_sim': act on the
+    # simulated desk of a robot_sim service over Zenoh (its arm carries the task out).
+    world: str = "tabletop"
+    # The robot name in Zenoh keys, and how to join the bus (world 'robot_sim').
+    robot: str = "desk"
+    zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+
+    def __post_init__(self) -> None:
+        split_addr(self.addr)
+        _one_of("scenario", self.scenario, SCENARIOS)
+        _one_of("policy", self.policy, POLICIES)
+        _one_of("world", self.world, WORLDS)
+        if self.world == "robot_sim" and self.policy != "skill":
+            raise ValueError(
+                "world 'robot_sim' uses the simulator's own arm: policy must be 'skill'"
+            )
+        if self.policy == "lerobot":
+            if self.checkpoint is None:
+                raise ValueError("policy 'lerobot' needs a checkpoint directory (--checkpoint DIR)")
+            object.__setattr__(self, "checkpoint", Path(self.checkpoint))
+            if not Path(self.checkpoint).is_dir():
+                raise ValueError(f"checkpoint directory not found: {str(self.checkpoint)!r}")
+        elif self.checkpoint is not None:
+            raise ValueError("a checkpoint goes with policy 'lerobot', not 'skill'")
+        if not 0 < self.max_task_time <= 3600:
+            raise ValueError(f"max_task_time must be in (0, 3600] s, got {self.max_task_time}")
+        if not 1 <= self.max_workers <= 1024:
+            raise ValueError(f"max_workers must be between 1 and 1024, got {self.max_workers}")
+        if not 0 <= self.grace_s <= 60:
+            raise ValueError(f"grace_s must be between 0 and 60 seconds, got {self.grace_s}")
