@@ -20,6 +20,8 @@ AREAS = (
     "pam.sim.cli",
     "pam.cli.system2_cmd",
     "pam.eval.cli",
+    "pam.demo.cli",
+    "pam.dashboard.cli",
 )
 
 EXIT_OK, EXIT_SERVER, EXIT_USAGE = 0, 1, 2

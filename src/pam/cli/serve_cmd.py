@@ -99,8 +99,54 @@ def _memory(services: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_serve_memory)
 
 
+def _service_package(
+    name: str, package: str, package_dir: str, summary: str
+) -> Callable[[argparse._SubParsersAction], None]:
+    """Register a service whose options live in its own package (``<package>.cli.register``).
+
+    When the package is not installed, ``pam serve NAME`` still appears and says how to
+    install it.
+    """
+
+    def add(services: argparse._SubParsersAction) -> None:
+        try:
+            cli = importlib.import_module(f"{package}.cli")
+        except ModuleNotFoundError as exc:
+            if exc.name != package:
+                raise
+            p = services.add_parser(name, help=f"{summary} (not installed)")
+            p.add_argument("args", nargs=argparse.REMAINDER)
+
+            def missing(args: argparse.Namespace) -> int:
+                _import(f"{package}.cli", package_dir)
+                return EXIT_SERVER
+
+            p.set_defaults(func=missing)
+            return
+        cli.register(services)
+
+    return add
+
+
 # The services `pam serve NAME` knows, in the order --help lists them.
-SERVICES: dict[str, Callable[[argparse._SubParsersAction], None]] = {"memory": _memory}
+SERVICES: dict[str, Callable[[argparse._SubParsersAction], None]] = {
+    "memory": _memory,
+    "executor": _service_package(
+        "executor", "pam_executor_service", "services/executor", "the executor service"
+    ),
+    "robot_sim": _service_package(
+        "robot_sim", "pam_robot_sim_service", "services/robot_sim", "the simulated desk"
+    ),
+    "camera": _service_package(
+        "camera", "pam_camera_service", "services/camera", "the camera service"
+    ),
+    "predictor": _service_package(
+        "predictor", "pam_predictor_service", "services/predictor", "System 2, the task predictor"
+    ),
+    "reflector": _service_package(
+        "reflector", "pam_reflector_service", "services/reflector", "the end-of-day reflector"
+    ),
+}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -1,0 +1,222 @@
+# The PAM stack, one service per container, talking over a Zenoh router (pub/sub) and gRPC
+# (memory, executor). Run from this folder:
+#   docker compose build && docker compose up            # CPU-only: embedded backends
+#   docker compose --profile gpu up                      # + vLLM serving Qwen on a GPU
+# tests/services/test_compose.py checks this file against the CLI and starts memory,
+# robot-sim and camera from it as local processes, so it cannot rot.
+name: pam
+
+x-pam-service: &pam-service
+  image: ${PAM_IMAGE:-pam:latest}
+  build:
+    context: ..
+    dockerfile: deploy/Dockerfile
+  restart: unless-stopped
+  stop_signal: SIGTERM # every service stops cleanly on SIGTERM
+  stop_grace_period: 15s
+  depends_on: [zenoh]
+
+services:
+  zenoh:
+    image: eclipse/zenoh:1.10.2
+    command: ["-c", "/etc/zenoh/router.json5"]
+    restart: unless-stopped
+    volumes:
+      - ./zenoh/router.json5:/etc/zenoh/router.json5:ro
+      - ./zenoh/certs:/etc/zenoh/certs:ro
+    ports:
+      # Only the mutual-TLS listener leaves the host; tcp/7447 stays on the compose network.
+      - "${PAM_ZENOH_TLS_PORT:-7448}:7448"
+
+  memory:
+    <<: *pam-service
+    depends_on: []
+    command: ["serve", "memory", "--db", "/data/memory.db", "--addr", "0.0.0.0:50051"]
+    environment:
+      PAM_MEMORY_TOKEN: ${PAM_MEMORY_TOKEN:-}
+    volumes:
+      - memory-db:/data
+    ports:
+      - "${PAM_MEMORY_PORT:-50051}:50051"
+
+  robot-sim:
+    <<: *pam-service
+    command:
+      - serve
+      - robot_sim
+      - --routine
+      - ${PAM_ROUTINE:-scenario_a}
+      - --day
+      - "1"
+      - --days
+      - ${PAM_DAYS:-5}
+      - --rate
+      - ${PAM_SIM_RATE:-10}
+      - --render
+      - ${PAM_RENDER:-320x240}
+      - --render-fps
+      - "2"
+      - --out
+      - /runs/truth
+      - --hold
+      - --robot
+      - ${PAM_ROBOT:-desk}
+      - --zenoh-config
+      - /etc/pam/zenoh-client.json5
+      - --zenoh-mode
+      - client
+      - --zenoh-connect
+      - tcp/zenoh:7447
+    environment:
+      MUJOCO_GL: egl
+    volumes:
+      - runs:/runs
+      - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
+
+  camera:
+    <<: *pam-service
+    command:
+      - serve
+      - camera
+      - --source
+      - zenoh
+      - --record-dir
+      - /runs/recorded
+      - --retention-days
+      - "14"
+      - --catalog
+      - ${PAM_ROUTINE:-scenario_a}
+      - --robot
+      - ${PAM_ROBOT:-desk}
+      - --zenoh-config
+      - /etc/pam/zenoh-client.json5
+      - --zenoh-mode
+      - client
+      - --zenoh-connect
+      - tcp/zenoh:7447
+    volumes:
+      - runs:/runs
+      - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
+
+  predictor:
+    <<: *pam-service
+    depends_on: [zenoh, memory, executor]
+    command:
+      - serve
+      - predictor
+      - --routine
+      - ${PAM_ROUTINE:-scenario_a}
+      - --memory-addr
+      - memory:50051
+      - --memory-user
+      - ${PAM_USER:-alice}
+      - --executor-addr
+      - executor:50061
+      - --backend
+      - ${PAM_BACKEND:-embedded}
+      - --vlm-url
+      - http://vllm:8000/v1
+      - --vlm-model
+      - ${PAM_VLM_MODEL:-Qwen/Qwen3.5-27B-FP8}
+      - --robot
+      - ${PAM_ROBOT:-desk}
+      - --zenoh-config
+      - /etc/pam/zenoh-client.json5
+      - --zenoh-mode
+      - client
+      - --zenoh-connect
+      - tcp/zenoh:7447
+    volumes:
+      - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
+
+  reflector:
+    <<: *pam-service
+    depends_on: [zenoh, memory]
+    command:
+      - serve
+      - reflector
+      - --routine
+      - ${PAM_ROUTINE:-scenario_a}
+      - --memory-addr
+      - memory:50051
+      - --memory-user
+      - ${PAM_USER:-alice}
+      - --backend
+      - ${PAM_BACKEND:-embedded}
+      - --vlm-url
+      - http://vllm:8000/v1
+      - --vlm-model
+      - ${PAM_VLM_MODEL:-Qwen/Qwen3.5-27B-FP8}
+      - --robot
+      - ${PAM_ROBOT:-desk}
+      - --zenoh-config
+      - /etc/pam/zenoh-client.json5
+      - --zenoh-mode
+      - client
+      - --zenoh-connect
+      - tcp/zenoh:7447
+    environment:
+      PAM_MEMORY_TOKEN: ${PAM_MEMORY_TOKEN:-}
+    volumes:
+      - runs:/runs:ro
+      - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
+
+  executor:
+    <<: *pam-service
+    depends_on: [zenoh, robot-sim]
+    command:
+      - serve
+      - executor
+      - --addr
+      - 0.0.0.0:50061
+      - --scenario
+      - ${PAM_ROUTINE:-scenario_a}
+      - --world
+      - robot_sim
+      - --robot
+      - ${PAM_ROBOT:-desk}
+      - --zenoh-config
+      - /etc/pam/zenoh-client.json5
+      - --zenoh-mode
+      - client
+      - --zenoh-connect
+      - tcp/zenoh:7447
+    volumes:
+      - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
+
+  # The VLM for System 2 on a GPU machine (profile 'gpu'); on a separate machine run only
+  # this block there and point --vlm-url at it (deploy/README.md).
+  vllm:
+    image: vllm/vllm-openai:v0.17.0
+    profiles: [gpu]
+    restart: unless-stopped
+    command:
+      - --model
+      - ${PAM_VLM_MODEL:-Qwen/Qwen3.5-27B-FP8}
+      - --reasoning-parser
+      - qwen3
+      - --max-model-len
+      - "32768"
+      - --limit-mm-per-prompt
+      - '{"image": 5, "video": 0}'
+      - --port
+      - "8000"
+    environment:
+      HF_TOKEN: ${HF_TOKEN:-}
+    volumes:
+      - hf-cache:/root/.cache/huggingface
+    ipc: host
+    ports:
+      - "${PAM_VLM_PORT:-8000}:8000"
+    deploy:
+      resources:
+        reservations:
+          devices:
+            - driver: nvidia
+              count: 1
+              capabilities: [gpu]
+
+volumes:
+  memory-db: {} # the SQLite file of every memory version: back this volume up
+  runs: {} # day folders: the simulator's ground truth and the camera's recordings
+  hf-cache: {} # model weights for vLLM

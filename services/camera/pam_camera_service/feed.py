@@ -1,0 +1,48 @@
+"""The feed image: two views decoded, side by side (left | right), encoded as one JPEG."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from pam.v1 import perception_pb2
+
+JPEG = perception_pb2.IMAGE_ENCODING_JPEG
+RGB8 = perception_pb2.IMAGE_ENCODING_RGB8
+
+
+def decode(frame: perception_pb2.Frame) -> np.ndarray:
+    """A Frame's image as BGR uint8 (H x W x 3); ValueError when it cannot be decoded."""
+    if frame.encoding == RGB8:
+        rgb = np.frombuffer(frame.data, np.uint8)
+        if rgb.size != frame.width * frame.height * 3:
+            raise ValueError(f"{frame.view}: RGB8 payload of {rgb.size} bytes is not WxHx3")
+        return cv2.cvtColor(rgb.reshape(frame.height, frame.width, 3), cv2.COLOR_RGB2BGR)
+    image = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ValueError(f"{frame.view}: payload is not a decodable image")
+    return image
+
+
+def encode_jpeg(bgr: np.ndarray, quality: int) -> bytes:
+    ok, buf = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
+def jpeg_bytes(frame: perception_pb2.Frame, quality: int) -> bytes:
+    """The frame as JPEG bytes (as is when it already is JPEG)."""
+    return frame.data if frame.encoding == JPEG else encode_jpeg(decode(frame), quality)
+
+
+def side_by_side(
+    left: perception_pb2.Frame, right: perception_pb2.Frame, quality: int
+) -> tuple[bytes, int, int]:
+    """left | right as one JPEG, the right view scaled to the left's height; (jpeg, w, h)."""
+    a, b = decode(left), decode(right)
+    if b.shape[0] != a.shape[0]:
+        scale = a.shape[0] / b.shape[0]
+        b = cv2.resize(b, (round(b.shape[1] * scale), a.shape[0]))
+    pair = np.concatenate([a, b], axis=1)
+    return encode_jpeg(pair, quality), pair.shape[1], pair.shape[0]

@@ -1,0 +1,88 @@
+"""The options of ``pam serve robot_sim``; imported by ``pam.cli.serve_cmd`` (keep it light:
+no MuJoCo or OpenCV at import time)."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from pathlib import Path
+
+from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
+
+
+def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
+    """The validated config the flags describe (ValueError naming the bad value)."""
+    return RobotSimConfig(
+        routine=args.routine,
+        day=args.day,
+        days=args.days,
+        seed=args.seed,
+        variant=args.variant,
+        rate=parse_rate(args.rate),
+        render=parse_size(args.render) if args.render else None,
+        render_fps=args.render_fps,
+        jpeg_quality=args.jpeg_quality,
+        max_steps=args.max_steps,
+        out=Path(args.out) if args.out else None,
+        hold=args.hold,
+        robot=args.robot,
+        zenoh=zenoh_config_from_args(args),
+    )
+
+
+def _serve(args: argparse.Namespace) -> int:
+    try:
+        config = config_from_args(args)
+    except ValueError as exc:
+        raise CliError(f"serve robot_sim: {exc}", EXIT_USAGE) from None
+    from pam_robot_sim_service.service import RobotSimService
+
+    try:
+        with stop_on_signals() as stop:
+            return RobotSimService(config, stop).run()
+    except (KeyError, ValueError) as exc:  # an unknown routine or variant
+        raise CliError(f"serve robot_sim: {exc}", EXIT_USAGE) from None
+    except (OSError, RuntimeError) as exc:
+        raise CliError(f"serve robot_sim: {exc}", EXIT_SERVER) from None
+
+
+def register(services: argparse._SubParsersAction) -> None:
+    """Add ``robot_sim`` to the ``pam serve`` subparsers."""
+    p = services.add_parser(
+        "robot_sim",
+        help="the simulated desk: scene events, state, renders and the clock on Zenoh",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.fill(
+            "Play DeskSim days of ROUTINE at RATE times real time and publish them on the "
+            "Zenoh bus: scene events, scene state and arm state per tick, left_back/right_back "
+            "renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
+            "Answers pick-and-place requests on pam/<robot>/sim/pick_place. Declares the "
+            "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM."
+        ),
+        epilog="examples:\n"
+        "  pam serve robot_sim --routine scenario_a --day 1 --rate 10 --render 320x240\n"
+        "  pam serve robot_sim --rate max --max-steps 600 --zenoh-listen tcp/127.0.0.1:7448",
+    )
+    p.add_argument("--routine", default="scenario_a", metavar="NAME|FILE", help="routine")
+    p.add_argument("--day", type=int, default=1, metavar="N", help="first day (1-based)")
+    p.add_argument("--days", type=int, default=1, metavar="K", help="consecutive days to play")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="generation seed")
+    p.add_argument("--variant", metavar="V", help="play this variant every day")
+    p.add_argument(
+        "--rate",
+        default="1",
+        metavar="R",
+        help="simulated seconds per wall second; 0 or 'max' = as fast as possible",
+    )
+    p.add_argument("--render", metavar="WxH", help="publish renders of this size per view")
+    p.add_argument(
+        "--render-fps", type=float, default=10.0, metavar="F", help="raw views per sim s"
+    )
+    p.add_argument("--jpeg-quality", type=int, default=85, metavar="Q", help="1..100")
+    p.add_argument("--max-steps", type=int, metavar="N", help="stop after N ticks in all")
+    p.add_argument("--out", metavar="DIR", help="write each day's ground truth folder here")
+    p.add_argument("--hold", action="store_true", help="after the last day, stay up until SIGTERM")
+    add_zenoh_arguments(p)
+    p.set_defaults(func=_serve)

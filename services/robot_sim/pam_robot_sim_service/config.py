@@ -1,0 +1,82 @@
+"""``RobotSimConfig``: everything one robot_sim process needs, validated on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pam.bus.session import ZenohConfig
+
+
+def parse_rate(text: str) -> float:
+    """'4' -> 4.0 simulated seconds per wall second; '0' or 'max' -> 0.0 (as fast as possible)."""
+    if text.strip().lower() == "max":
+        return 0.0
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"rate must be a number or 'max', got {text!r}") from None
+    return value
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'640x480' -> (640, 480)."""
+    w, sep, h = text.lower().partition("x")
+    if not sep or not w.isdigit() or not h.isdigit():
+        raise ValueError(f"render size must look like WIDTHxHEIGHT (e.g. 320x240), got {text!r}")
+    return int(w), int(h)
+
+
+@dataclass(frozen=True)
+class RobotSimConfig:
+    """Settings of one robot_sim process."""
+
+    # A shipped routine name ('scenario_a') or a routine YAML file.
+    routine: str = "scenario_a"
+    # The first day to play (1-based) and how many consecutive days.
+    day: int = 1
+    days: int = 1
+    seed: int = 0
+    # A routine variant for every day; None: the routine's own variant of each day.
+    variant: str | None = None
+    # Simulated seconds per wall second; 0 = as fast as possible (tests, batch runs).
+    rate: float = 1.0
+    # Per-view render size; None = no renders (the feed then needs another frame source).
+    render: tuple[int, int] | None = None
+    # Raw views per simulated second. The world changes at the routine's tick rate (10 Hz),
+    # so above that frames repeat (same pixels, new stamp); 640x480 renders cost ~40 ms per
+    # view on a CPU, so real time at 30 fps needs a GPU renderer.
+    render_fps: float = 10.0
+    jpeg_quality: int = 85
+    # Stop after this many ticks in all (a step limit for CI); None = play the days out.
+    max_steps: int | None = None
+    # Write each played day's ground truth (a pam.day/v1 folder without frames) here.
+    out: Path | None = None
+    # After the last day: keep the process (and its liveliness token) until SIGTERM,
+    # so a supervisor does not restart it; False: exit.
+    hold: bool = False
+    robot: str = "desk"
+    zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+
+    def __post_init__(self) -> None:
+        if self.day < 1:
+            raise ValueError(f"day must be >= 1, got {self.day}")
+        if not 1 <= self.days <= 1000:
+            raise ValueError(f"days must be between 1 and 1000, got {self.days}")
+        if not (math.isfinite(self.rate) and 0 <= self.rate <= 10_000):
+            raise ValueError(f"rate must be between 0 (max) and 10000, got {self.rate}")
+        if self.render is not None:
+            w, h = self.render
+            if not (16 <= w <= 4096 and 16 <= h <= 4096):
+                raise ValueError(f"render size must be in 16..4096, got {w}x{h}")
+        if not 0 < self.render_fps <= 120:
+            raise ValueError(f"render_fps must be in (0, 120], got {self.render_fps}")
+        if not 1 <= self.jpeg_quality <= 100:
+            raise ValueError(f"jpeg_quality must be in 1..100, got {self.jpeg_quality}")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
+        if self.out is not None:
+            object.__setattr__(self, "out", Path(self.out))
+        if not self.robot or "/" in self.robot or "*" in self.robot:
+            raise ValueError(f"robot must be a plain name (no '/' or '*'), got {self.robot!r}")

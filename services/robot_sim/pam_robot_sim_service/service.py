@@ -1,0 +1,244 @@
+"""``RobotSimService``: plays DeskSim days in simulated time and publishes them on Zenoh.
+
+Per tick (1 / tick_hz simulated seconds): the perceived scene events, the scene state and
+the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
+the ClockTick (robot_sim owns time for simulated days); at the end of each day a DayEnd.
+Pick-and-place requests (``service_keys.SIM_PICK_PLACE``) and event-history queries
+(``service_keys.SIM_EVENTS``) are queued by the Zenoh callback
+and answered by the simulation loop between ticks, so the DeskSim is only touched by one
+thread and a reply names the simulated time it was decided at.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import shutil
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import zenoh
+
+from pam.bus import keys
+from pam.bus.service import declare_health
+from pam.bus.service_keys import SIM_EVENTS, SIM_PICK_PLACE
+from pam.bus.session import open_session, publish
+from pam.sim.desk import DayResult, DeskSim
+from pam.sim.events import PerceptionNoise
+from pam.sim.generate import write_logs
+from pam.sim.routine import Routine, load_routine
+from pam.v1 import common_pb2, decision_pb2
+from pam_robot_sim_service import wire
+from pam_robot_sim_service.config import RobotSimConfig
+
+if TYPE_CHECKING:
+    from pam.sim.scene import DeskScene
+
+CLOCK_PERIOD_S = 0.1  # ClockTick at 10 Hz of wall time
+STATE_HZ = 10.0  # SceneState at 10 Hz of simulated time
+# After the last DayEnd, give the transport this long to flush before the session closes.
+LINGER_S = 0.5
+
+
+class RobotSimService:
+    """One robot_sim process: ``run`` plays the configured days until done or ``stop``."""
+
+    def __init__(self, config: RobotSimConfig, stop: threading.Event | None = None) -> None:
+        self.config = config
+        self.stop = stop or threading.Event()
+        self.routine: Routine = load_routine(config.routine)
+        self.steps = 0
+        self._requests: queue.SimpleQueue[zenoh.Query] = queue.SimpleQueue()
+        self._sim: DeskSim | None = None
+
+    # -- the run loop -----------------------------------------------------------------
+
+    def run(self) -> int:
+        """Play the days; returns the exit status (0: played out or stopped)."""
+        cfg = self.config
+        os.environ.setdefault("MUJOCO_GL", "egl")  # headless renders (no display here)
+        with open_session(cfg.zenoh) as session:
+            self.session = session
+            qable = session.declare_queryable(SIM_PICK_PLACE.key(cfg.robot), self._requests.put)
+            history = session.declare_queryable(SIM_EVENTS.key(cfg.robot), self._requests.put)
+            self._pub_events = session.declare_publisher(
+                keys.SCENE_EVENTS.key(cfg.robot),
+                encoding=keys.encoding_of(keys.SCENE_EVENTS.message),
+                congestion_control=zenoh.CongestionControl.BLOCK,  # events are never dropped
+            )
+            # Declared last: a peer that sees the token also sees the queryables.
+            token = declare_health(session, cfg.robot, "robot_sim")
+            print(
+                f"robot_sim playing {self.routine.name} day {cfg.day}..{cfg.day + cfg.days - 1}"
+                f" on pam/{cfg.robot} (rate {cfg.rate or 'max'})",
+                flush=True,
+            )
+            try:
+                for day in range(cfg.day, cfg.day + cfg.days):
+                    if self.stop.is_set() or self._out_of_steps():
+                        break
+                    self._play_day(day)
+                if cfg.hold:
+                    while not self.stop.wait(0.05):
+                        self._answer_requests()
+                elif not self.stop.is_set():
+                    time.sleep(LINGER_S)
+            finally:
+                qable.undeclare()
+                history.undeclare()
+                self._pub_events.undeclare()
+                token.undeclare()
+        return 0
+
+    def _out_of_steps(self) -> bool:
+        return self.config.max_steps is not None and self.steps >= self.config.max_steps
+
+    def _play_day(self, day: int) -> None:
+        cfg, routine = self.config, self.routine
+        sim = DeskSim(routine, cfg.variant, cfg.seed, day=day)
+        self._sim = sim
+        scene = None
+        if cfg.render is not None:
+            from pam.sim.scene import DeskScene  # MuJoCo only when rendering
+
+            scene = DeskScene(routine.objects, *cfg.render)
+        dt = 1.0 / routine.tick_hz
+        state_every = max(1, round(routine.tick_hz / STATE_HZ))
+        wall0 = time.monotonic()
+        next_clock = wall0
+        next_frame = 0
+        ticks = 0
+        try:
+            while not sim.done and not self.stop.is_set() and not self._out_of_steps():
+                t = sim.time
+                for event in sim.step():
+                    self._pub_events.put(wire.event_to_pb(event).SerializeToString())
+                if ticks % state_every == 0:
+                    publish(
+                        self.session,
+                        keys.SCENE_STATE.key(cfg.robot),
+                        wire.state_to_pb(sim.states[-1]),
+                    )
+                    publish(
+                        self.session,
+                        keys.ARM_STATE.key(cfg.robot),
+                        wire.arm_state_to_pb(sim.world, day, sim.hand.holding),
+                    )
+                if scene is not None:
+                    next_frame = self._render(scene, sim, day, t, next_frame)
+                self._answer_requests()
+                ticks += 1
+                self.steps += 1
+                now = time.monotonic()
+                if now >= next_clock:
+                    self._clock(day, t, wall0, now, running=True)
+                    next_clock = now + CLOCK_PERIOD_S
+                if cfg.rate > 0:
+                    self.stop.wait(max(0.0, wall0 + ticks * dt / cfg.rate - time.monotonic()))
+        finally:
+            if scene is not None:
+                scene.close()
+        result = sim.result()
+        recording = self._write_day(sim, result) if cfg.out is not None else None
+        end = wire.sim_time(day, result.end_time)
+        self._clock(day, result.end_time, wall0, time.monotonic(), running=False)
+        publish(
+            self.session,
+            keys.DAY_END.key(cfg.robot),
+            decision_pb2.DayEnd(time=end, recording_dir=str(recording or "")),
+        )
+        print(f"robot_sim day {day} ended at t={result.end_time:.1f}s ({ticks} ticks)", flush=True)
+        self._sim = None
+
+    def _clock(self, day: int, t: float, wall0: float, now: float, *, running: bool) -> None:
+        rate = self.config.rate or (t / (now - wall0) if now > wall0 else 1.0)
+        publish(
+            self.session,
+            keys.CLOCK.key(self.config.robot),
+            common_pb2.ClockTick(now=wire.sim_time(day, t), rate=rate, day_running=running),
+        )
+
+    def _render(self, scene: DeskScene, sim: DeskSim, day: int, t: float, next_frame: int) -> int:
+        """Publish every raw frame due by simulated time ``t`` (one render per tick)."""
+        cfg = self.config
+        frames: list[tuple[str, np.ndarray]] = []
+        while next_frame / cfg.render_fps <= t + 1e-9:
+            if not frames:
+                scene.update(sim.world)
+                left, right, _ = scene.render_pair()
+                frames = [("left_back", left), ("right_back", right)]
+            for view, rgb in frames:
+                frame = wire.jpeg_frame(
+                    rgb, view, day, next_frame / cfg.render_fps, next_frame, cfg.jpeg_quality
+                )
+                publish(self.session, keys.CAMERA_RAW.key(cfg.robot, view=view), frame)
+            next_frame += 1
+        return next_frame
+
+    # -- pick-and-place requests ------------------------------------------------------
+
+    def _answer_requests(self) -> None:
+        while True:
+            try:
+                query = self._requests.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                if str(query.key_expr) == SIM_EVENTS.key(self.config.robot):
+                    self._replay_events(query)
+                    continue
+                reply = self._decide(query.payload.to_bytes() if query.payload else b"")
+                query.reply(
+                    SIM_PICK_PLACE.key(self.config.robot),
+                    json.dumps(reply),
+                    encoding=zenoh.Encoding.APPLICATION_JSON,
+                )
+            finally:
+                query.drop()
+
+    def _replay_events(self, query: zenoh.Query) -> None:
+        """Answer a history query: every event perceived so far today, one reply each."""
+        if self._sim is None:
+            return
+        key = SIM_EVENTS.key(self.config.robot)
+        encoding = keys.encoding_of(keys.SCENE_EVENTS.message)
+        for event in list(self._sim.events):
+            query.reply(key, wire.event_to_pb(event).SerializeToString(), encoding=encoding)
+
+    def _decide(self, body: bytes) -> dict:
+        sim = self._sim
+        if sim is None:
+            return {"accepted": False, "reason": "no day is running", "day": 0, "t_s": 0.0}
+        stamp = {"day": sim.day, "t_s": round(sim.time, 3)}
+        try:
+            request = json.loads(body or b"{}")
+            if not isinstance(request, dict):
+                raise ValueError("the request must be a JSON object")
+            if "task" in request:
+                reply = sim.perform(request["task"])
+            elif "object" in request and "destination" in request:
+                reply = sim.pick_place(str(request["object"]), str(request["destination"]))
+            else:
+                raise ValueError('expected {"task": ...} or {"object": ..., "destination": ...}')
+        except (ValueError, KeyError, IndexError, TypeError) as exc:
+            return {"accepted": False, "reason": f"bad request: {exc}", **stamp}
+        return {"accepted": reply.accepted, "reason": reply.reason, **stamp}
+
+    # -- the ground-truth day folder --------------------------------------------------
+
+    def _write_day(self, sim: DeskSim, result: DayResult) -> Path:
+        """Write the day's ground truth (pam.day/v1 without frames) as ``out/day_NN``."""
+        out = self.config.out
+        assert out is not None
+        final, tmp = out / f"day_{result.day:02d}", out / f".day_{result.day:02d}.partial"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        write_logs(tmp, self.routine, sim, result, self.config.seed, PerceptionNoise())
+        if final.exists():
+            shutil.rmtree(final)
+        tmp.rename(final)
+        return final.resolve()

@@ -1,0 +1,90 @@
+"""Simulator values -> pam.v1 messages (SceneEvent, SceneState, RobotState, Frame)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+
+from pam.sim.events import SceneEvent
+from pam.sim.world import World
+from pam.v1 import common_pb2, perception_pb2, robot_pb2
+
+_PLACES = {
+    name.removeprefix("OBJECT_PLACE_").lower(): value
+    for name, value in perception_pb2.ObjectPlace.items()
+    if name != "OBJECT_PLACE_UNSPECIFIED"
+}
+
+
+def sim_time(day: int, t_s: float) -> common_pb2.SimTime:
+    return common_pb2.SimTime(day=day, t_s=t_s)
+
+
+def event_to_pb(event: SceneEvent) -> perception_pb2.SceneEvent:
+    """One perceived simulator event as the wire message."""
+    return perception_pb2.SceneEvent(
+        time=sim_time(event.day, event.time),
+        caption=event.caption,
+        kind=event.kind,
+        actor=event.actor,
+        objects=list(event.objects),
+    )
+
+
+def state_to_pb(snapshot: dict[str, Any]) -> perception_pb2.SceneState:
+    """A ``World.snapshot`` record (state.jsonl) as the wire message."""
+    person = snapshot["person"]
+    objects = []
+    for o in snapshot["objects"]:
+        x, y, z = o["pose"]["position"]
+        objects.append(
+            perception_pb2.ObjectState(
+                name=o["name"],
+                place=_PLACES.get(o["place"], perception_pb2.OBJECT_PLACE_UNSPECIFIED),
+                pose=common_pb2.Pose(position=common_pb2.Vec3(x=x, y=y, z=z)),
+                touched_by_person=o["touched_by_person"],
+                state=o["state"],
+            )
+        )
+    return perception_pb2.SceneState(
+        time=sim_time(snapshot["time"]["day"], snapshot["time"]["t_s"]),
+        person=perception_pb2.PersonState(
+            posture=person["posture"], activity=person["activity"], holding=person["holding"]
+        ),
+        objects=objects,
+    )
+
+
+def arm_state_to_pb(world: World, day: int, holding: str | None) -> robot_pb2.RobotState:
+    """The scripted arm as a RobotState: only the gripper point is simulated (no joints)."""
+    x, y, z = world.gripper
+    return robot_pb2.RobotState(
+        time=sim_time(day, world.time),
+        ee_pose=common_pb2.Pose(
+            position=common_pb2.Vec3(x=x, y=y, z=z), orientation=common_pb2.Quat(w=1.0)
+        ),
+        gripper_width=0.0 if holding else 0.08,
+    )
+
+
+def jpeg_frame(
+    rgb: np.ndarray, view: str, day: int, t_s: float, seq: int, quality: int
+) -> perception_pb2.Frame:
+    """Encode an RGB (H x W x 3 uint8) image as a JPEG Frame."""
+    ok, buf = cv2.imencode(
+        ".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality]
+    )
+    if not ok:
+        raise RuntimeError(f"JPEG encoding failed for view {view!r}")
+    h, w = rgb.shape[:2]
+    return perception_pb2.Frame(
+        time=sim_time(day, t_s),
+        view=view,
+        width=w,
+        height=h,
+        encoding=perception_pb2.IMAGE_ENCODING_JPEG,
+        data=buf.tobytes(),
+        seq=seq,
+    )

@@ -1,0 +1,97 @@
+"""``pam demo``: the main job (the whole stack for five days, then the paper's evaluation)."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from pam.cli.main import EXIT_SERVER, CliError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="the main job: the full stack for five simulated days, then the paper's evaluation",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Part 1 runs every service as its own process (Zenoh peers on loopback through "
+        "one router, a SQLite memory service, the executor acting on the simulated desk, the "
+        "camera recording each day, the predictor, the reflector and a rerun dashboard) for "
+        "--days days of Scenario A: the robot watches, assists, reflects each night and improves. "
+        "Part 2 runs `pam eval` on Scenarios A and B and the A->B / B->A transfer, and writes the "
+        "report with the paper's figures.",
+        epilog="example: pam demo --out runs/demo\n         pam demo --skip-eval --days 2 --rate 40",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("runs/demo"), help="output folder (default %(default)s)"
+    )
+    p.add_argument("--days", type=int, default=5, help="days of the live stack (default 5)")
+    p.add_argument(
+        "--rate", type=float, default=20.0, help="simulated seconds per wall second (default 20)"
+    )
+    p.add_argument("--skip-stack", action="store_true", help="only the evaluation")
+    p.add_argument("--skip-eval", action="store_true", help="only the live stack")
+    p.add_argument("--eval-seeds", type=int, default=3, help="seeds of the evaluation (default 3)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.skip_stack:
+        from pam.demo.stack import DemoConfig
+        from pam.demo.stack import run as run_stack
+
+        print(
+            f"== Part 1: the live stack, {args.days} days of scenario_a at {args.rate:g}x real time",
+            flush=True,
+        )
+        t0 = time.monotonic()
+        try:
+            run_stack(
+                DemoConfig(out=out / "stack", days=args.days, rate=args.rate),
+                echo=lambda s: print(s, flush=True),
+            )
+        except RuntimeError as exc:
+            raise CliError(f"demo: {exc}", EXIT_SERVER) from None
+        print(f"   {time.monotonic() - t0:.0f} s; logs in {out / 'stack' / 'logs'}, rerun recording "
+              f"{out / 'stack' / 'demo.rrd'} (open with `rerun {out / 'stack' / 'demo.rrd'}`)", flush=True)  # fmt: skip
+    if not args.skip_eval:
+        print(
+            f"\n== Part 2: the paper's evaluation ({args.eval_seeds} seeds, all conditions)",
+            flush=True,
+        )
+        runs = [
+            ("scenario_a", None, out / "eval_a"),
+            ("scenario_b", "scenario_a", out / "eval_b_and_a2b"),
+            ("scenario_a", "scenario_b", out / "eval_b2a"),
+        ]
+        for routine, source, folder in runs:
+            cmd = [
+                sys.executable,
+                "-m",
+                "pam.cli.main",
+                "eval",
+                "--routine",
+                routine,
+                "--seeds",
+                str(args.eval_seeds),
+                "--out",
+                str(folder),
+                "--quiet",
+            ]
+            if source:
+                cmd += ["--transfer-from", source]
+            if source and routine == "scenario_a":
+                cmd += ["--conditions", "fsm"]  # the main conditions of A already ran above
+            t0 = time.monotonic()
+            rc = subprocess.call(cmd)
+            if rc != 0:
+                raise CliError(f"demo: `{' '.join(cmd[2:])}` exited with {rc}", EXIT_SERVER)
+            print(
+                f"   {routine}{' <- ' + source if source else ''}: {time.monotonic() - t0:.0f} s; report {folder / 'report.md'}",
+                flush=True,
+            )
+    return 0

@@ -1,0 +1,217 @@
+"""The main job: five simulated days of the whole stack, as separate processes.
+
+Processes (all real ``pam serve NAME`` commands, Zenoh peers on loopback through one router,
+a SQLite memory): router, memory, executor (acting on robot_sim's world), camera (recording
+each day), predictor (embedded backend, following the memory), reflector, dashboard (a rerun
+recording), and robot_sim, started once per day. Day 1 starts with no memory (zero-shot); the
+reflector writes one after each day and the predictor follows it. After each day the demo
+scores the predictor's decisions against that day's labels and prints the row.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from pam.bus import keys
+from pam.bus.session import ZenohConfig, open_session, subscribe
+from pam.demo.processes import Proc, free_port, pam_cmd
+from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
+from pam.memory.catalog import NO_ACT
+from pam.memory.store import MemoryKey, NotFound
+from pam.sim.dataset import load_day
+from pam.v1 import decision_pb2
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    out: Path
+    days: int = 5
+    rate: float = 20.0  # simulated seconds per wall second
+    routine: str = "scenario_a"
+    seed: int = 0
+    user: str = "demo"
+    name: str = "fsm"
+    kind: str = "fsm"
+    render: str | None = "160x120"  # robot_sim renders for the camera feed and the dashboard
+
+
+class DecisionLog:
+    """Every decision of the day, from the predictor's stream."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self.by_day: dict[int, dict[int, decision_pb2.Decision]] = {}
+
+    def add(self, msg: decision_pb2.Decision) -> None:
+        with self._lock:
+            self.by_day.setdefault(msg.time.day, {})[round(msg.time.t_s)] = msg
+
+    def day(self, d: int) -> dict[int, decision_pb2.Decision]:
+        with self._lock:
+            return dict(self.by_day.get(d, {}))
+
+
+def score_day(day_dir: Path, decisions: dict[int, decision_pb2.Decision]) -> dict:
+    """Per-frame metrics of one closed-loop day: the system's output is the task it chose when
+    the safety rules let it (what it dispatched or would have, had the arm been free)."""
+    day = load_day(day_dir, check_frames=False)
+    index = {t.id: i for i, t in enumerate(day.catalog)}
+    truth = [NO_ACT if lab.label == "NO_ACT" else index[lab.label] for lab in day.labels]
+    pred = []
+    for i in range(len(truth)):
+        d = decisions.get(round(i / day.fps))
+        ok = d is not None and d.task_index != NO_ACT and (not d.veto or "running" in d.veto)
+        pred.append(d.task_index if ok else NO_ACT)
+    m = frame_metrics(truth, pred, len(day.catalog))
+    occ = [
+        Occurrence(
+            o.task_index,
+            o.appropriate_from,
+            o.person_done if o.person_done is not None else o.appropriate_until,
+        )
+        for o in day.occurrences
+    ]
+    fires = first_fires(occ, [(i / day.fps, p) for i, p in enumerate(pred)])
+    robot = [a for a in day.actions if a.actor == "robot" and a.result == "done"]
+    undone = [
+        a
+        for a in day.actions
+        if a.actor == "person" and a.reaction and a.kind not in ("skip", "wait")
+    ]
+    return {
+        "precision": m.precision,
+        "recall": m.recall,
+        "f1": m.f1,
+        "no_act_f1": m.no_act.f1,
+        "first_fire_delay_s": mean_delay(fires),
+        "decisions": len(decisions),
+        "dispatched": sum(d.dispatched for d in decisions.values()),
+        "robot_tasks_done": len(robot),
+        "person_undid": len(undone),
+        "frames": len(truth),
+    }
+
+
+class Stack:
+    """The long-lived services of the demo."""
+
+    def __init__(self, cfg: DemoConfig) -> None:
+        self.cfg = cfg
+        self.logs = cfg.out / "logs"
+        self.zport = free_port()
+        self.mport = free_port()
+        self.eport = free_port()
+        self.router_ep = f"tcp/127.0.0.1:{self.zport}"
+        self.procs: list[Proc] = []
+
+    def zargs(self) -> list[str]:
+        return ["--zenoh-connect", self.router_ep, "--robot", "demo"]
+
+    def start(self) -> None:
+        c, L = self.cfg, self.logs
+        maddr, eaddr = f"127.0.0.1:{self.mport}", f"127.0.0.1:{self.eport}"
+        import sys
+
+        router = Proc(
+            "router",
+            [sys.executable, "-m", "pam.bus.router", "--listen", self.router_ep],
+            L / "router.log",
+            "listening",
+        )
+        memory = Proc(
+            "memory",
+            pam_cmd("serve", "memory", "--db", str(c.out / "memory.db"), "--addr", maddr),
+            L / "memory.log",
+            "listening",
+        )
+        for p in (router, memory):
+            self.procs.append(p.start())
+        for p in (router, memory):
+            p.wait_ready()
+        services = [
+            Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
+            Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
+            Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.zargs()), L / "predictor.log", "running"),
+            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.zargs()), L / "reflector.log", "running"),
+            Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"),
+        ]  # fmt: skip
+        for p in services:
+            self.procs.append(p.start())
+        for p in services:
+            p.wait_ready(120.0)
+
+    def stop(self) -> dict[str, int | None]:
+        return {p.name: p.stop() for p in reversed(self.procs)}
+
+
+def _wait_version(store, key: MemoryKey, reason: str, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if any(v.reason == reason for v in store.history(key)):
+                return True
+        except NotFound:
+            pass
+        time.sleep(0.1)
+    return False
+
+
+def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
+    """Run the stack for ``cfg.days`` days; returns one result row per day."""
+    from pam.memory.client import RemoteMemoryStore
+
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    stack = Stack(cfg)
+    rows: list[dict] = []
+    log = DecisionLog()
+    stack.start()
+    try:
+        store = RemoteMemoryStore(f"127.0.0.1:{stack.mport}")
+        key = MemoryKey(cfg.user, cfg.name)
+        zcfg = ZenohConfig(connect=(stack.router_ep,))
+        with open_session(zcfg) as session:
+            sub = subscribe(session, keys.DECISION.key("demo"), decision_pb2.Decision, log.add)
+            for d in range(1, cfg.days + 1):
+                t0 = time.monotonic()
+                sim_args = ["serve", "robot_sim", "--routine", cfg.routine, "--day", str(d), "--days", "1",
+                            "--seed", str(cfg.seed), "--rate", str(cfg.rate), "--out", str(cfg.out / "days"), *stack.zargs()]  # fmt: skip
+                if cfg.render:
+                    sim_args += ["--render", cfg.render]
+                sim = Proc(
+                    f"robot_sim_day{d}", pam_cmd(*sim_args), stack.logs / f"robot_sim_day{d}.log"
+                ).start()
+                rc = sim.popen.wait(timeout=3600)
+                if rc != 0:
+                    raise RuntimeError(f"robot_sim exited with {rc} on day {d}; see {sim.log}")
+                reflected = _wait_version(store, key, f"reflection after day {d}", timeout=120)
+                row = {
+                    "day": d,
+                    **score_day(cfg.out / "days" / f"day_{d:02d}", log.day(d)),
+                    "wall_s": time.monotonic() - t0,
+                }
+                try:
+                    v = store.get(key)
+                    row["memory_version"], row["memory_rules"] = v.info.version, v.memory.n_rules
+                except NotFound:
+                    row["memory_version"], row["memory_rules"] = 0, 0
+                row["reflected"] = reflected
+                rows.append(row)
+                ffd = row["first_fire_delay_s"]
+                echo(
+                    f"day {d}: P {row['precision']:.2f}  R {row['recall']:.2f}  F1 {row['f1']:.2f}  "
+                    f"NO_ACT F1 {row['no_act_f1']:.2f}  first-fire {'-' if ffd is None else f'{ffd:.1f} s'}  "
+                    f"robot did {row['robot_tasks_done']} tasks, person undid {row['person_undid']}  "
+                    f"memory v{row['memory_version']} ({row['memory_rules']} rules)  [{row['wall_s']:.0f} s]"
+                )
+            sub.undeclare()
+        store.close()
+    finally:
+        codes = stack.stop()
+        (cfg.out / "demo.json").write_text(
+            json.dumps({"days": rows, "exit_codes": codes}, indent=1)
+        )
+    return rows

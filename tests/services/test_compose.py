@@ -1,0 +1,226 @@
+"""deploy/compose.yaml cannot rot: its commands are real ``pam serve NAME ...`` invocations the
+CLI accepts, its variables, volumes and ports are consistent, and the memory, robot-sim and
+camera containers' commands, run as local processes (hostnames -> 127.0.0.1, ports -> free
+ones, container paths -> temporary folders), come up and stop on SIGTERM.
+
+A service whose ``pam serve NAME`` is not registered yet is skipped, with a message.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import grpc
+import pytest
+import yaml
+
+from pam.bus import keys
+from pam.bus.session import ZenohConfig, open_session, subscribe
+from pam.cli.main import build_parser
+from pam.v1 import perception_pb2
+from tests.services.conftest import Seen, alive, ep, free_port, gone, watch_health
+
+ROOT = Path(__file__).resolve().parents[2]
+DEPLOY = ROOT / "deploy"
+_VAR = re.compile(r"\$\{(\w+)(?:(:?-)([^}]*))?\}")
+
+
+def _dotenv() -> dict[str, str]:
+    env = {}
+    for line in (DEPLOY / ".env").read_text().splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            name, _, value = line.partition("=")
+            env[name.strip()] = value.strip()
+    return env
+
+
+def interpolate(text: str, env: dict[str, str]) -> str:
+    """Compose's ${VAR}, ${VAR:-default} and ${VAR-default}; KeyError if VAR is undefined."""
+
+    def sub(m: re.Match) -> str:
+        name, op, default = m.group(1), m.group(2), m.group(3)
+        if name in env and not (op == ":-" and env[name] == ""):
+            return env[name]
+        if op:
+            return default
+        raise KeyError(f"${{{name}}} is neither in deploy/.env nor given a default")
+
+    return _VAR.sub(sub, text).replace("$$", "$")
+
+
+COMPOSE: dict[str, Any] = yaml.safe_load((DEPLOY / "compose.yaml").read_text())
+SERVICES: dict[str, dict] = COMPOSE["services"]
+ENV = _dotenv()
+PAM = {name: s for name, s in SERVICES.items() if (s.get("command") or [None])[0] == "serve"}
+
+
+def _command(service: dict) -> list[str]:
+    cmd = service["command"]
+    return [interpolate(str(a), ENV) for a in (cmd if isinstance(cmd, list) else cmd.split())]
+
+
+def _strings(node: Any):
+    if isinstance(node, str):
+        yield node
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _strings(k)
+            yield from _strings(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _strings(v)
+
+
+def _flag(cmd: list[str], name: str) -> list[str]:
+    return [cmd[i + 1] for i, a in enumerate(cmd[:-1]) if a == name]
+
+
+def test_every_variable_is_defined() -> None:
+    for text in _strings(COMPOSE):
+        interpolate(text, ENV)  # raises naming the variable
+
+
+def test_pam_services_are_the_stack() -> None:
+    assert {c[1] for c in map(_command, PAM.values())} == {
+        "memory", "robot_sim", "camera", "predictor", "reflector", "executor",
+    }  # fmt: skip
+    for name, s in PAM.items():
+        assert s["image"].startswith("${PAM_IMAGE"), name
+        assert s.get("stop_signal") == "SIGTERM", name
+
+
+@pytest.mark.parametrize("name", sorted(PAM))
+def test_command_is_accepted_by_the_cli(name: str) -> None:
+    cmd = _command(PAM[name])
+    help_run = subprocess.run(
+        [sys.executable, "-m", "pam.cli.main", "serve", cmd[1], "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    if help_run.returncode != 0:
+        pytest.skip(f"`pam serve {cmd[1]}` is not registered yet: {help_run.stderr.strip()[-200:]}")
+    if "(not installed)" in help_run.stdout:
+        pytest.skip(f"the {cmd[1]} service package is not installed")
+    try:
+        args = build_parser().parse_args(cmd)
+    except SystemExit as exc:
+        pytest.fail(f"compose service {name!r}: `pam {' '.join(cmd)}` is refused (exit {exc.code})")
+    assert getattr(args, "func", None) is not None
+
+
+def test_volumes_ports_and_addresses_are_consistent() -> None:
+    declared = set(COMPOSE.get("volumes", {}))
+    used, host_ports = set(), []
+    for name, s in SERVICES.items():
+        for v in s.get("volumes", []):
+            src = interpolate(v, ENV).split(":")[0]
+            if src.startswith("."):
+                assert (DEPLOY / src).exists(), f"{name}: bind mount {src} does not exist"
+            else:
+                assert src in declared, f"{name}: volume {src!r} is not declared"
+                used.add(src)
+        for p in s.get("ports", []):
+            host, _, container = interpolate(p, ENV).rpartition(":")
+            host_ports.append(host)
+            if name in PAM:
+                listen = [a.rpartition(":")[2] for a in _flag(_command(s), "--addr")]
+                assert container in listen, f"{name}: port {container} is not where it listens"
+        for dep in s.get("depends_on", []):
+            assert dep in SERVICES, f"{name}: depends on unknown {dep!r}"
+    assert used == declared, f"declared but unused volumes: {declared - used}"
+    assert len(host_ports) == len(set(host_ports)), f"a host port is published twice: {host_ports}"
+    assert "memory-db" in {interpolate(v, ENV).split(":")[0] for v in SERVICES["memory"]["volumes"]}
+    router = (DEPLOY / "zenoh/router.json5").read_text()
+    for name, s in PAM.items():
+        cmd = _command(s)
+        for endpoint in _flag(cmd, "--zenoh-connect"):
+            proto, _, hostport = endpoint.partition("/")
+            host, _, port = hostport.rpartition(":")
+            assert host in SERVICES and f"{proto}/0.0.0.0:{port}" in router, (name, endpoint)
+        for flag in ("--memory", "--executor"):
+            for addr in _flag(cmd, flag):
+                host, _, port = addr.rpartition(":")
+                assert host in SERVICES, f"{name}: {flag} {addr}: no service {host!r}"
+                assert f"0.0.0.0:{port}" in _flag(_command(SERVICES[host]), "--addr"), (name, addr)
+
+
+def test_vllm_block_serves_qwen_on_a_gpu() -> None:
+    v = SERVICES["vllm"]
+    cmd = [interpolate(str(a), ENV) for a in v["command"]]
+    assert _flag(cmd, "--reasoning-parser") == ["qwen3"] and "Qwen/" in _flag(cmd, "--model")[0]
+    devices = v["deploy"]["resources"]["reservations"]["devices"]
+    assert devices[0]["driver"] == "nvidia" and "gpu" in devices[0]["capabilities"]
+    assert "gpu" in v.get("profiles", [])
+
+
+def test_zenoh_configs_parse() -> None:
+    import zenoh
+
+    assert zenoh.Config.from_file(str(DEPLOY / "zenoh/router.json5")).get_json("mode") == '"router"'
+    assert zenoh.Config.from_file(str(DEPLOY / "zenoh/client.json5")).get_json("mode") == '"client"'
+
+
+# --- the containers' commands as local processes ------------------------------------------
+
+
+def _local(name: str, router_port: int, ports: dict[str, int], tmp: Path) -> tuple[list[str], dict]:
+    """The service's command and environment with hostnames, ports and paths made local."""
+    s = SERVICES[name]
+    mounts = []
+    for v in s.get("volumes", []):
+        src, dst = interpolate(v, ENV).split(":")[:2]
+        host = (DEPLOY / src).resolve() if src.startswith(".") else tmp / src
+        if not src.startswith("."):
+            host.mkdir(parents=True, exist_ok=True)
+        mounts.append((dst, host))
+    out = []
+    for arg in _command(s):
+        arg = re.sub(r"tcp/zenoh:\d+", f"tcp/127.0.0.1:{router_port}", arg)
+        arg = re.sub(r"^0\.0\.0\.0:\d+$", f"127.0.0.1:{ports[name]}", arg)
+        if (m := re.match(r"^([\w-]+):(\d+)$", arg)) and m.group(1) in ports:
+            arg = f"127.0.0.1:{ports[m.group(1)]}"
+        for dst, host in mounts:
+            if arg == dst or arg.startswith(dst + "/"):
+                arg = str(host) + arg[len(dst) :]
+        out.append(arg)
+    env = {k: interpolate(str(v), ENV) for k, v in (s.get("environment") or {}).items()}
+    return out, env
+
+
+@pytest.mark.slow
+def test_memory_robot_sim_and_camera_come_up_and_stop(spawn, tmp_path: Path) -> None:
+    from pam.memory.client import RemoteMemoryStore
+
+    router_port = free_port()
+    ports = {n: free_port() for n in SERVICES}
+    robot = ENV["PAM_ROBOT"]
+    with open_session(ZenohConfig(mode="router", listen=(ep(router_port),))) as router:
+        health = watch_health(router, robot)
+        feed = Seen()
+        subscribe(router, keys.CAMERA_FEED.key(robot), perception_pb2.Frame, feed.add)
+        procs = {}
+        for name in ("memory", "robot-sim", "camera"):
+            args, env = _local(name, router_port, ports, tmp_path)
+            procs[name] = spawn(name, *args, env=env)
+        for name, service in (("robot-sim", "robot_sim"), ("camera", "camera")):
+            assert health.wait(alive(health, f"pam/{robot}/health/{service}"), 40), procs[
+                name
+            ].output()
+        assert feed.wait(lambda xs: len(xs) >= 1, 40), procs["camera"].output()
+        # The memory service has no Zenoh token: wait for its gRPC channel, then call it.
+        address = f"127.0.0.1:{ports['memory']}"
+        with grpc.insecure_channel(address) as channel:
+            grpc.channel_ready_future(channel).result(timeout=30)
+        with RemoteMemoryStore(address) as store:
+            assert list(store.list()) == []
+        for name, p in procs.items():
+            assert p.terminate() == 0, f"{name} did not stop cleanly: {p.output()}"
+        assert health.wait(gone(health, f"pam/{robot}/health/robot_sim"), 10)
+        assert health.wait(gone(health, f"pam/{robot}/health/camera"), 10)
+    assert (tmp_path / "memory-db/memory.db").exists()  # the DB lives on the named volume
