@@ -5,7 +5,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE ?= 1
 export TRANSFORMERS_OFFLINE ?= 1
 
-.PHONY: bootstrap test lint demo proto bench clean
+.PHONY: bootstrap test lint demo memory-walkthrough proto bench clean
 
 bootstrap:
 	@./scripts/bootstrap.sh
@@ -17,15 +17,20 @@ lint: bootstrap
 	$(VENV)/bin/ruff check src services tests bench
 	$(VENV)/bin/ruff format --check src services tests bench
 
+# The main job: the whole stack as separate processes for five simulated days, then the
+# paper's evaluation (Scenarios A and B, transfer both ways). Output in runs/demo/.
 demo: bootstrap
-	@./scripts/demo.sh
+	$(VENV)/bin/pam demo --out runs/demo
+
+memory-walkthrough: bootstrap
+	@./scripts/memory_walkthrough.sh
 
 # Regenerate the committed protobuf/gRPC code from proto/ (tests fail when it is stale).
 proto: bootstrap
 	$(PY) -m pam.protogen
 
 bench: bootstrap
-	$(PY) bench/memory_latency.py
+	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `make demo`: a walk-through of the memory service with the pam CLI.
+# A walk-through of the memory service with the pam CLI (`make memory-walkthrough`).
 # A real server process on loopback, a real SQLite file, the paper's memories.
 set -euo pipefail
 cd "$(dirname "$0")/.."
