@@ -37,6 +37,9 @@ class DemoConfig:
     name: str = "fsm"
     kind: str = "fsm"
     render: str | None = "160x120"  # robot_sim renders for the camera feed and the dashboard
+    dashboard: bool = True  # record a rerun .rrd of the run
+    max_steps: int | None = None  # cut each day short after this many simulation ticks (tests)
+    initial_memory: Path | None = None  # a memory file to start day 1 with (default: none)
 
 
 class DecisionLog:
@@ -137,12 +140,42 @@ class Stack:
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
             Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.zargs()), L / "predictor.log", "running"),
             Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.zargs()), L / "reflector.log", "running"),
-            Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"),
         ]  # fmt: skip
+        if c.dashboard:
+            services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
         for p in services:
             self.procs.append(p.start())
         for p in services:
             p.wait_ready(120.0)
+
+    def proc(self, name: str) -> Proc:
+        return next(p for p in self.procs if p.name == name)
+
+    def restart(self, name: str) -> Proc:
+        """Kill a service (SIGKILL, no goodbye) and start the same command again."""
+        old = self.proc(name)
+        old.popen.kill()
+        old.popen.wait()
+        new = Proc(old.name, old.argv, old.log, old.ready)
+        new.log.write_text("")
+        self.procs[self.procs.index(old)] = new.start()
+        new.wait_ready(120.0)
+        return new
+
+    def run_day(self, d: int, timeout: float = 3600) -> Path:
+        """Play day ``d`` with robot_sim (a process of its own); its ground-truth folder."""
+        c = self.cfg
+        args = ["serve", "robot_sim", "--routine", c.routine, "--day", str(d), "--days", "1",
+                "--seed", str(c.seed), "--rate", str(c.rate), "--out", str(c.out / "days"), *self.zargs()]  # fmt: skip
+        if c.render:
+            args += ["--render", c.render]
+        if c.max_steps:
+            args += ["--max-steps", str(c.max_steps)]
+        sim = Proc(f"robot_sim_day{d}", pam_cmd(*args), self.logs / f"robot_sim_day{d}.log").start()
+        rc = sim.popen.wait(timeout=timeout)
+        if rc != 0:
+            raise RuntimeError(f"robot_sim exited with {rc} on day {d}; see {sim.log}")
+        return c.out / "days" / f"day_{d:02d}"
 
     def stop(self) -> dict[str, int | None]:
         return {p.name: p.stop() for p in reversed(self.procs)}
@@ -172,21 +205,16 @@ def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
     try:
         store = RemoteMemoryStore(f"127.0.0.1:{stack.mport}")
         key = MemoryKey(cfg.user, cfg.name)
+        if cfg.initial_memory is not None:
+            from pam.memory import load
+
+            store.create(key, load(cfg.initial_memory), author="import", reason="initial memory")
         zcfg = ZenohConfig(connect=(stack.router_ep,))
         with open_session(zcfg) as session:
             sub = subscribe(session, keys.DECISION.key("demo"), decision_pb2.Decision, log.add)
             for d in range(1, cfg.days + 1):
                 t0 = time.monotonic()
-                sim_args = ["serve", "robot_sim", "--routine", cfg.routine, "--day", str(d), "--days", "1",
-                            "--seed", str(cfg.seed), "--rate", str(cfg.rate), "--out", str(cfg.out / "days"), *stack.zargs()]  # fmt: skip
-                if cfg.render:
-                    sim_args += ["--render", cfg.render]
-                sim = Proc(
-                    f"robot_sim_day{d}", pam_cmd(*sim_args), stack.logs / f"robot_sim_day{d}.log"
-                ).start()
-                rc = sim.popen.wait(timeout=3600)
-                if rc != 0:
-                    raise RuntimeError(f"robot_sim exited with {rc} on day {d}; see {sim.log}")
+                stack.run_day(d)
                 reflected = _wait_version(store, key, f"reflection after day {d}", timeout=120)
                 row = {
                     "day": d,
