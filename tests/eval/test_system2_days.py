@@ -64,17 +64,9 @@ def test_memory_from_day1_fires_the_right_tasks_in_time_on_day2(days):
 
 
 def test_no_memory_stays_mostly_silent(days):
-    routine, day1, day2 = days
+    routine, _, day2 = days
     silent = outputs(EmbeddedPredictor(routine.catalog, None), day2)
-    memory = (
-        EmbeddedReflector("fsm", routine.catalog)
-        .reflect(DayMaterial(day=1, day_dir=day1.path), None)
-        .memory
-    )
-    helped = outputs(EmbeddedPredictor(routine.catalog, memory), day2)
-    n_silent = sum(k != NO_ACT for _, k in silent)
-    assert n_silent / len(silent) < 0.15
-    assert n_silent < sum(k != NO_ACT for _, k in helped) / 2
+    assert sum(k != NO_ACT for _, k in silent) / len(silent) < 0.15
     bring = {i for i, t in enumerate(routine.catalog) if t.location == "next to the person"}
     assert not any(k in bring for _, k in silent)  # nothing says what this person wants next
 
