@@ -38,6 +38,7 @@ class PredictorService:
         self.memory_version = ""
         self.ticks = 0
         self._day = 0
+        self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
 
     def _make_predictor(self):
@@ -171,24 +172,23 @@ class PredictorService:
                 )
             for t in threads:
                 t.start()
-            token = declare_health(session, robot, "predictor")
+            self._token = declare_health(session, robot, "predictor")
             print(
                 f"predictor service running for robot {robot!r} ({c.backend} backend)", flush=True
             )
             try:
-                self._tick_loop(loop, session, token)
+                self._tick_loop(loop, session)
             finally:
-                if token is not None:
-                    token.undeclare()
+                if self._token is not None:
+                    self._token.undeclare()
                 for s in subs:
                     s.undeclare()
                 if executor is not None:
                     executor.close()
         return 0
 
-    def _tick_loop(self, loop: PredictorLoop, session, token) -> None:
+    def _tick_loop(self, loop: PredictorLoop, session) -> None:
         next_t: float | None = None
-        healthy = True
         while not self.stop.is_set():
             if not self.clock.wait_synced(0.1):
                 continue
@@ -206,10 +206,9 @@ class PredictorService:
             if self.config.max_ticks and self.ticks >= self.config.max_ticks:
                 return
             failing = loop.consecutive_errors >= self.config.unhealthy_after
-            if failing and healthy:
+            if failing and self._token is not None:
                 log.warning("backend failing: withdrawing the liveliness token")
-                token.undeclare()
-                healthy = False
-            elif not failing and not healthy:
-                token = declare_health(session, self.config.robot, "predictor")
-                healthy = True
+                self._token.undeclare()
+                self._token = None
+            elif not failing and self._token is None:
+                self._token = declare_health(session, self.config.robot, "predictor")
