@@ -9,7 +9,6 @@ with the services issue.
 
 from __future__ import annotations
 
-import signal
 import sys
 import threading
 from concurrent import futures
@@ -19,6 +18,7 @@ import grpc
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
+from pam.bus.service import stop_on_signals
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.interface import PolicyFactory, skill_factory
 from pam.executor.tabletop import Tabletop, build_tabletop
@@ -124,22 +124,18 @@ class ExecutorServer:
 
 def run(config: ExecutorServiceConfig, out: TextIO = sys.stdout) -> int:
     """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
-    stop = threading.Event()
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGTERM, signal.SIGINT)}
-    server = ExecutorServer(config).start()
-    try:
-        print(
-            f"executor service listening on {server.address}"
-            f" (scenario {config.scenario}, policy {config.policy}, "
-            f"{'robot_sim over Zenoh' if config.world == 'robot_sim' else 'standalone tabletop'})",
-            file=out,
-            flush=True,
-        )
-        while not stop.wait(1.0):
-            pass
-        print("executor service stopping", file=out, flush=True)
-    finally:
-        server.stop()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_on_signals() as stop:
+        server = ExecutorServer(config).start()
+        try:
+            print(
+                f"executor service listening on {server.address}"
+                f" (scenario {config.scenario}, policy {config.policy}, "
+                f"{'robot_sim over Zenoh' if config.world == 'robot_sim' else 'standalone tabletop'})",
+                file=out,
+                flush=True,
+            )
+            stop.wait()
+            print("executor service stopping", file=out, flush=True)
+        finally:
+            server.stop()
     return 0

@@ -8,7 +8,6 @@ on SIGTERM or SIGINT.
 from __future__ import annotations
 
 import hmac
-import signal
 import sys
 import threading
 from concurrent import futures
@@ -18,6 +17,7 @@ import grpc
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
+from pam.bus.service import stop_on_signals
 from pam.memory.sqlite_store import SqliteMemoryStore
 from pam.memory.store import MemoryStore
 from pam.v1 import memory_pb2, memory_pb2_grpc
@@ -116,22 +116,18 @@ class MemoryServer:
 
 def run(config: MemoryServiceConfig, out: TextIO = sys.stdout) -> int:
     """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
-    stop = threading.Event()
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGTERM, signal.SIGINT)}
-    server = MemoryServer(config).start()
-    try:
-        print(
-            f"memory service listening on {server.address}"
-            f" (db {config.db}, tls {'on' if config.tls else 'off'},"
-            f" token {'required for writes' if config.token else 'off'})",
-            file=out,
-            flush=True,
-        )
-        while not stop.wait(1.0):
-            pass
-        print("memory service stopping", file=out, flush=True)
-    finally:
-        server.stop()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_on_signals() as stop:
+        server = MemoryServer(config).start()
+        try:
+            print(
+                f"memory service listening on {server.address}"
+                f" (db {config.db}, tls {'on' if config.tls else 'off'},"
+                f" token {'required for writes' if config.token else 'off'})",
+                file=out,
+                flush=True,
+            )
+            stop.wait()
+            print("memory service stopping", file=out, flush=True)
+        finally:
+            server.stop()
     return 0

@@ -24,10 +24,8 @@ from pam.executor.tabletop_world import Area, TabletopWorld
 from pam.robot.controller import ArmController, ControllerConfig
 from pam.robot.fr3 import Fr3Names, attach_fr3, set_home
 from pam.robot.safety import Workspace
+from pam.robot.scene import TABLE_TOP, table_spec
 from pam.robot.skill import SkillConfig
-
-TABLE_TOP = 0.75  # m
-TIMESTEP = 0.002  # s, 500 Hz physics
 
 
 @dataclass(frozen=True)
@@ -88,23 +86,8 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
 
 
 def _build_spec(objects: tuple[ObjectSpec, ...]) -> tuple[mujoco.MjSpec, Fr3Names]:
-    spec = mujoco.MjSpec()
-    spec.modelname = "executor_tabletop"
-    spec.compiler.degree = False
-    spec.option.timestep = TIMESTEP
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec = table_spec("executor_tabletop")
     world = spec.worldbody
-    world.add_light(pos=[0.4, 0.0, 2.5], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1])
-    world.add_geom(
-        name="table",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[0.35, 0.0, TABLE_TOP / 2],
-        size=[0.55, 0.6, TABLE_TOP / 2],
-        rgba=[0.6, 0.45, 0.3, 1],
-    )
-    world.add_site(name="robot_mount", pos=[0.0, 0.0, TABLE_TOP])
     colours = {
         "storage": [0.3, 0.3, 0.9, 0.4],
         "near_person": [0.2, 0.8, 0.2, 0.4],

@@ -40,18 +40,11 @@ class ArmScene:
         return {self.box: np.concatenate([body.xpos, body.xquat])}
 
 
-def build_test_scene(
-    box_xy: tuple[float, float] = (0.5, -0.15),
-    box_yaw: float = 0.0,
-    region_centre: tuple[float, float] = (0.45, 0.22),
-) -> ArmScene:
-    """Build and compile the scene, the arm at home and the box at rest on the table.
-
-    ``box_xy`` (m) and ``box_yaw`` (rad) place the box in the world; the place region is a
-    12 x 12 cm square centred at ``region_centre`` on the table top.
-    """
+def table_spec(name: str) -> mujoco.MjSpec:
+    """A floor, a light, a table and a ``robot_mount`` site at the table's edge, with the
+    physics options the OSC is tuned for (500 Hz, implicitfast, elliptic cones)."""
     spec = mujoco.MjSpec()
-    spec.modelname = "fr3_test_scene"
+    spec.modelname = name
     spec.compiler.degree = False
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -67,6 +60,21 @@ def build_test_scene(
         rgba=[0.6, 0.45, 0.3, 1],
     )
     world.add_site(name="robot_mount", pos=[0.0, 0.0, TABLE_TOP])
+    return spec
+
+
+def build_test_scene(
+    box_xy: tuple[float, float] = (0.5, -0.15),
+    box_yaw: float = 0.0,
+    region_centre: tuple[float, float] = (0.45, 0.22),
+) -> ArmScene:
+    """Build and compile the scene, the arm at home and the box at rest on the table.
+
+    ``box_xy`` (m) and ``box_yaw`` (rad) place the box in the world; the place region is a
+    12 x 12 cm square centred at ``region_centre`` on the table top.
+    """
+    spec = table_spec("fr3_test_scene")
+    world = spec.worldbody
     world.add_camera(name="overview", pos=[1.6, 0.0, 1.5], xyaxes=[0, 1, 0, -0.6, 0, 0.8])
     region = PlaceRegion(
         centre=(region_centre[0], region_centre[1], TABLE_TOP), half_size=(0.06, 0.06)
