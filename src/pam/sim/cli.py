@@ -3,6 +3,7 @@
 pam sim generate --routine scenario_a --days 5 --seed 0 --out runs/a [--no-render]
 pam sim view runs/a/day_01 [--out sheet.png]
 pam sim check ROUTINE_FILE
+pam sim trials --routine scenario_a [--tasks T1,T3] --trials 10 --seed 0 --out runs/trials
 """
 
 from __future__ import annotations
@@ -63,6 +64,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     check = sub.add_parser("check", help="validate a routine file and print its days")
     check.add_argument("routine")
     check.set_defaults(func=_check)
+
+    from pam.sim.trials_cli import register_trials
+
+    register_trials(sub)
 
 
 def _load(name: str):
