@@ -6,26 +6,13 @@ import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pam.address import split_addr
 from pam.bus.session import ZenohConfig
 
 DEFAULT_ADDR = "127.0.0.1:50061"
 SCENARIOS = ("scenario_a", "scenario_b")  # the shipped catalogues with a standalone tabletop
 POLICIES = ("skill", "lerobot")
 WORLDS = ("tabletop", "robot_sim")
-
-
-def split_addr(addr: str) -> tuple[str, int]:
-    """'HOST:PORT' -> (host, port); ValueError naming the bad value otherwise."""
-    host, sep, port = addr.rpartition(":")
-    if not sep or not host:
-        raise ValueError(f"addr must be HOST:PORT (e.g. {DEFAULT_ADDR}), got {addr!r}")
-    try:
-        number = int(port)
-    except ValueError:
-        raise ValueError(f"addr port must be a number, got {port!r} in {addr!r}") from None
-    if not 0 <= number <= 65535:
-        raise ValueError(f"addr port must be between 0 and 65535, got {number}")
-    return host, number
 
 
 def _one_of(name: str, value: str, known: tuple[str, ...]) -> None:
@@ -69,7 +56,7 @@ class ExecutorServiceConfig:
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
 
     def __post_init__(self) -> None:
-        split_addr(self.addr)
+        split_addr(self.addr, DEFAULT_ADDR)
         _one_of("scenario", self.scenario, SCENARIOS)
         _one_of("policy", self.policy, POLICIES)
         _one_of("world", self.world, WORLDS)

@@ -5,22 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from pam.address import split_addr
+
 DEFAULT_ADDR = "127.0.0.1:50051"
 DEFAULT_MAX_MESSAGE_BYTES = 4 * 1024 * 1024
-
-
-def split_addr(addr: str) -> tuple[str, int]:
-    """'HOST:PORT' -> (host, port); ValueError naming the bad value otherwise."""
-    host, sep, port = addr.rpartition(":")
-    if not sep or not host:
-        raise ValueError(f"addr must be HOST:PORT (e.g. 127.0.0.1:50051), got {addr!r}")
-    try:
-        number = int(port)
-    except ValueError:
-        raise ValueError(f"addr port must be a number, got {port!r} in {addr!r}") from None
-    if not 0 <= number <= 65535:
-        raise ValueError(f"addr port must be between 0 and 65535, got {number}")
-    return host, number
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from pam.memory.store import (
     MemoryVersion,
     VersionInfo,
     WatchEvent,
+    check_after_version,
     check_author,
     check_reason,
     check_version,
@@ -170,13 +171,7 @@ class RemoteMemoryStore:
     def watch(
         self, key: MemoryKey, after_version: int = 0, stop: threading.Event | None = None
     ) -> Iterator[WatchEvent]:
-        if (
-            isinstance(after_version, bool)
-            or not isinstance(after_version, int)
-            or after_version < 0
-        ):
-            raise ValueError(f"after_version must be an integer >= 0, got {after_version!r}")
-        return self._follow(key, after_version, stop)
+        return self._follow(key, check_after_version(after_version), stop)
 
     def _follow(
         self, key: MemoryKey, after: int, stop: threading.Event | None

@@ -36,6 +36,7 @@ from pam.memory.store import (
     VersionConflict,
     VersionInfo,
     WatchEvent,
+    check_after_version,
     check_author,
     check_memory,
     check_reason,
@@ -263,13 +264,7 @@ class SqliteMemoryStore:
     def watch(
         self, key: MemoryKey, after_version: int = 0, stop: threading.Event | None = None
     ) -> Iterator[WatchEvent]:
-        if (
-            isinstance(after_version, bool)
-            or not isinstance(after_version, int)
-            or after_version < 0
-        ):
-            raise ValueError(f"after_version must be an integer >= 0, got {after_version!r}")
-        return self._follow(key, after_version, stop)
+        return self._follow(key, check_after_version(after_version), stop)
 
     def _follow(
         self, key: MemoryKey, after: int, stop: threading.Event | None

@@ -178,6 +178,13 @@ def check_version(version: int, what: str = "version") -> int:
     return version
 
 
+def check_after_version(after_version: int) -> int:
+    """The ``after_version`` of a watch: 0 (start from the latest) or a version to catch up from."""
+    if isinstance(after_version, bool) or not isinstance(after_version, int) or after_version < 0:
+        raise ValueError(f"after_version must be an integer >= 0, got {after_version!r}")
+    return after_version
+
+
 def check_memory(memory: Memory) -> dict[str, Any]:
     """The canonical plain data of a memory; InvalidMemory with every error if it is invalid."""
     if not hasattr(memory, "kind") or memory.kind not in ("fsm", "list"):
