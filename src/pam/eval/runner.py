@@ -50,10 +50,13 @@ class DayRun:
     calls: int
 
 
-def replay_day(predictor: TaskPredictor, day: Day, *, frames: bool = False) -> DayRun:
-    """Every tick of the day through ``predictor`` and the safety rules."""
+def replay_day(
+    predictor: TaskPredictor, day: Day, *, frames: bool = False, replay: DayReplay | None = None
+) -> DayRun:
+    """Every tick of the day through ``predictor`` and the safety rules (``replay``: the
+    day already indexed, when several conditions replay the same day)."""
     safety = SafetyFilter(day.catalog)
-    replay = DayReplay(day, frames=frames)
+    replay = replay or DayReplay(day, frames=frames)
     predictor.reset()
     truth, pred, raw, times = [], [], [], []
     errors = 0
@@ -178,6 +181,15 @@ class Evaluation:
         self.progress = progress or (lambda n: None)
         self.records_path = self.out / "records.jsonl"
         self.done = self._load_done()
+        # Reading and validating a day's state.jsonl is the slow part of a replay: index each
+        # day once and share it between the conditions that replay it.
+        self._replays: dict[tuple[Path, bool], DayReplay] = {}
+
+    def _replay(self, day: Day, frames: bool) -> DayReplay:
+        key = (day.path, frames)
+        if key not in self._replays:
+            self._replays[key] = DayReplay(day, frames=frames)
+        return self._replays[key]
 
     def _load_done(self) -> dict[tuple[str, str, int, int], dict[str, Any]]:
         done = {}
@@ -259,7 +271,7 @@ class Evaluation:
                 self.progress(1)
                 continue
             predictor = self.make_predictor(cond, catalog, memory)
-            run = replay_day(predictor, day, frames=frames)
+            run = replay_day(predictor, day, frames=frames, replay=self._replay(day, frames))
             rec = {
                 "experiment": self.experiment,
                 "scenario": scenario,

@@ -13,19 +13,16 @@ Example::
 
 from __future__ import annotations
 
-import queue
 import threading
-from collections.abc import Iterator
 
 import grpc
 
 from pam.executor.status import TaskStatus
+from pam.executor.watch import Subscription
 from pam.executor.wire import status_from_pb
 from pam.memory.catalog import TaskCatalog
 from pam.v1 import executor_pb2 as pb
 from pam.v1 import executor_pb2_grpc as pb_grpc
-
-_END = object()
 
 
 def _error(exc: grpc.RpcError, what: str) -> Exception:
@@ -37,7 +34,7 @@ def _error(exc: grpc.RpcError, what: str) -> Exception:
     return RuntimeError(f"executor service {what} failed: {code}: {exc.details()}")
 
 
-class RemoteStream:
+class RemoteStream(Subscription):
     """A ``WatchTasks`` stream as a :class:`~pam.executor.watch.StatusStream`.
 
     The constructor returns once the server has registered the stream (it sends its
@@ -45,10 +42,9 @@ class RemoteStream:
     """
 
     def __init__(self, stub: pb_grpc.ExecutorServiceStub, index_of, timeout: float) -> None:
+        super().__init__()
         self._call = stub.WatchTasks(pb.WatchTasksRequest())
         self._index_of = index_of
-        self._queue: queue.Queue[object] = queue.Queue()
-        self._ended = False
         try:
             self._call.initial_metadata()  # blocks until the server subscribed
         except grpc.RpcError as exc:
@@ -59,35 +55,14 @@ class RemoteStream:
     def _read(self) -> None:
         try:
             for msg in self._call:
-                self._queue.put(status_from_pb(msg, self._index_of(msg.action)))
+                self.put(status_from_pb(msg, self._index_of(msg.action)))
         except grpc.RpcError:
             pass  # cancelled by close(), or the server went away: the stream ends
         finally:
-            self._queue.put(_END)
-
-    def __iter__(self) -> Iterator[TaskStatus]:
-        return self
-
-    def __next__(self) -> TaskStatus:
-        status = self.get()
-        if status is None:
-            raise StopIteration
-        return status
-
-    def get(self, timeout: float | None = None) -> TaskStatus | None:
-        if self._ended:
-            return None
-        try:
-            item = self._queue.get(timeout=timeout)
-        except queue.Empty:
-            return None
-        if item is _END:
-            self._ended = True
-            return None
-        assert isinstance(item, TaskStatus)
-        return item
+            super().close()
 
     def close(self) -> None:
+        """Cancel the call; the stream ends once the statuses already received are read."""
         self._call.cancel()
 
 
