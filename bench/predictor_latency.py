@@ -1,12 +1,13 @@
 """Predictor tick latency without model inference (p50, p99), for both System 2 backends.
 
-vlm: a full tick (user turn with five side-by-side 1280x480 JPEG frames as base64 data
-URLs, JSON encoding, the HTTP round trip, answer parsing, the safety filter) against a
-server that answers at once: an in-process httpx transport (client cost only) and the
+vlm: a full tick through the one decision step (``pam.predictor.decide``: user turn with
+five side-by-side 1280x480 JPEG frames as base64 data URLs, JSON encoding, the HTTP round
+trip, answer parsing, the safety filter) against a server that answers at once: an in-process httpx transport (client cost only) and the
 OpenAI-compatible stub on loopback (client plus HTTP). The model's own time is excluded.
 
-embedded: the trigger matcher with examples/memories/fsm_day5.yaml and 20 recent captions,
-in steady state (one new caption per tick, the rest cached) and cold (20 new captions).
+embedded: the trigger matcher with examples/memories/fsm_day5.yaml and 20 recent events
+(captions from the shipped caption bank, with their structured fields), in steady state
+(one new event per tick, the rest cached) and cold (20 new captions).
 
     HF_HUB_OFFLINE=1 .venv/bin/python bench/predictor_latency.py --ticks 300
 """
@@ -27,8 +28,11 @@ import numpy as np
 from PIL import Image
 
 from pam.memory import builtin_catalog, load
-from pam.predictor import SafetyFilter, SceneFacts, VlmConfig, VlmPredictor, Window
-from pam.predictor.frames import side_by_side
+from pam.perception import ObjectSeen, Observation, SceneEvent, SceneState
+from pam.predictor import SafetyFilter, decide
+from pam.predictor.vlm import VlmPredictor
+from pam.vlm import VlmConfig
+from pam.vlm.images import side_by_side
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
@@ -76,9 +80,14 @@ def bench_vlm(ticks: int) -> None:
     print(f"vlm window: 5 frames of 1280x480, {kb:.0f} KiB of JPEG")
     catalog = builtin_catalog("scenario_a")
     memory = load(ROOT / "examples" / "memories" / "fsm_day5.yaml")
-    window = Window(t=100.0, frames=frames)
+    state = SceneState(
+        t=100.0,
+        posture="seated",
+        holding=("cereal",),
+        objects=(ObjectSeen("cereal", "hand", True), ObjectSeen("milk", "storage")),
+    )
+    window = Observation(t=100.0, frames=frames, state=state)
     safety = SafetyFilter(catalog)
-    facts = SceneFacts(held=frozenset({"cereal"}), places={"milk": "storage"})
     body = json.dumps(
         {
             "choices": [
@@ -96,7 +105,7 @@ def bench_vlm(ticks: int) -> None:
     ) as p:
         _report(
             "vlm tick, in-process transport",
-            _timed(ticks, lambda i: safety.check(p.predict(window), facts)),
+            _timed(ticks, lambda i: decide(p, safety, window)),
         )
     with OpenAIStub(default=Reply.json(ANSWER), decode_images=False) as stub:
         stub.expect.model = None
@@ -104,20 +113,21 @@ def bench_vlm(ticks: int) -> None:
         with VlmPredictor(catalog, memory, cfg) as p:
             _report(
                 "vlm tick, loopback stub (HTTP)",
-                _timed(ticks, lambda i: safety.check(p.predict(window), facts)),
+                _timed(ticks, lambda i: decide(p, safety, window)),
             )
             assert p.errors.errors == 0, p.errors.as_dict()
 
 
-def _captions(n: int, seed: int) -> list[str]:
-    from pam.sim.events import PARAPHRASES
+def _captions(n: int, seed: int) -> list[SceneEvent]:
+    from pam.sim.captions import PERSON_KINDS, load_caption_bank
 
+    bank = load_caption_bank("default")
     rng = random.Random(seed)
-    kinds = [k for k in PARAPHRASES if not k.startswith("robot")]
     out = []
-    for _ in range(n):
-        template = rng.choice(PARAPHRASES[rng.choice(kinds)])
-        out.append(template.format(o=rng.choice(OBJECTS), t="bowl", dest="", carrying=""))
+    for i in range(n):
+        kind, obj = rng.choice(PERSON_KINDS), rng.choice(OBJECTS)
+        text = rng.choice(bank.templates[kind]).format(o=obj, t="bowl", dest="", carrying="")
+        out.append(SceneEvent(float(i), text, kind, "person", (obj,)))
     return out
 
 
@@ -151,7 +161,10 @@ def bench_matcher(ticks: int) -> None:
     cold = TriggerMatcher(memory, embedder=Embedder(cache_size=100_000))
 
     def uncached(i: int) -> None:
-        recent = [f"{c} ({i})" for c in cold_stream[20 * i : 20 * i + 20]]  # never seen before
+        recent = [  # captions never seen before
+            SceneEvent(e.t, f"{e.caption} ({i})", e.kind, e.actor, e.objects)
+            for e in cold_stream[20 * i : 20 * i + 20]
+        ]
         cold.match_rules(recent)
         cold.match_transitions(recent)
 

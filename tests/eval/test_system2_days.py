@@ -7,13 +7,11 @@ import json
 import pytest
 
 from pam.cli.main import main
-from pam.eval.replay import DayReplay
+from pam.day import load_day
 from pam.memory import NO_ACT
 from pam.predictor.embedded import EmbeddedPredictor
-from pam.predictor.safety import SafetyFilter
+from pam.predictor.replay import replay
 from pam.reflector.embedded import EmbeddedReflector
-from pam.reflector.reflection import DayMaterial
-from pam.sim.dataset import load_day
 from pam.sim.generate import generate_day
 from pam.sim.routine import load_routine
 
@@ -32,31 +30,22 @@ def days(tmp_path_factory):
 
 
 def outputs(predictor, day):
-    safety = SafetyFilter(day.catalog)
-    ticks = []
-    for tick in DayReplay(day):
-        d = safety.check(predictor.predict(tick.window), tick.facts)
-        ticks.append((tick.t, d.prediction.task_index if d.dispatch else NO_ACT))
-    return ticks
+    return [(d.t, d.task_index) for d in replay(predictor, day)]
 
 
 def test_memory_from_day1_fires_the_right_tasks_in_time_on_day2(days):
     routine, day1, day2 = days
-    memory = (
-        EmbeddedReflector("fsm", routine.catalog)
-        .reflect(DayMaterial(day=1, day_dir=day1.path), None)
-        .memory
-    )
+    memory = EmbeddedReflector("fsm", routine.catalog).reflect(day1.observation(), None).memory
     ticks = outputs(EmbeddedPredictor(routine.catalog, memory), day2)
     fired_in_window = 0
-    for occ in day2.occurrences:
-        end = occ.person_done if occ.person_done is not None else occ.appropriate_until
-        if any(k == occ.task_index and occ.appropriate_from <= t <= end for t, k in ticks):
+    occurrences = day2.truth.occurrences
+    for occ in occurrences:
+        if any(k == occ.task_index and occ.appropriate_from <= t <= occ.deadline for t, k in ticks):
             fired_in_window += 1
-    assert fired_in_window >= len(day2.occurrences) - 1, (fired_in_window, len(day2.occurrences))
+    assert fired_in_window >= len(occurrences) - 1, (fired_in_window, len(occurrences))
     wrong = sum(
         1
-        for (t, k), lab in zip(ticks, day2.labels, strict=True)
+        for (t, k), lab in zip(ticks, day2.truth.labels, strict=True)
         if k != NO_ACT and lab.label not in (day2.catalog[k].id,)
     )
     fired = sum(1 for _, k in ticks if k != NO_ACT)
@@ -91,6 +80,7 @@ def test_pam_reflect_and_predict_commands(days, tmp_path, capsys):
         "error",
         "dispatched",
         "veto",
+        "fsm_state",
     }
     assert any(r["task"] for r in rows)
     assert (

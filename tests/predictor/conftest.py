@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from pam.memory import builtin_catalog, load
-from pam.predictor.frames import side_by_side
+from pam.vlm.images import side_by_side
 from tests.fakes.openai_stub import OpenAIStub
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "memories"

@@ -3,8 +3,8 @@
 import pytest
 
 from pam.memory import NO_ACT, builtin_catalog, load
+from pam.perception import Observation, SceneEvent
 from pam.predictor.embedded import EmbeddedConfig, EmbeddedPredictor, generic_memory
-from pam.predictor.prediction import SceneEvent, Window
 
 CAT = builtin_catalog("scenario_a")
 T1, T2, T3, T4, T5, T6 = range(6)
@@ -15,7 +15,7 @@ def ev(t, caption):
 
 
 def tick(p, t, events):
-    return p.predict(Window(t=t, events=tuple(e for e in events if e.t <= t)))
+    return p.predict(Observation(t=t, events=tuple(e for e in events if e.t <= t)))
 
 
 @pytest.fixture(scope="module")
@@ -80,10 +80,25 @@ def test_no_memory_uses_only_generic_common_sense():
     assert {CAT.index_of(r.action) for r in gen.rules} == {T3, T4, T5, T6}
     p = EmbeddedPredictor(CAT, None)
     assert tick(p, 5, [ev(4, "Person sits down at the desk")]).task_index == NO_ACT
-    assert tick(p, 50, [ev(49, "Person is done with the bowl")]).task_index == T5
+    assert tick(p, 50, [ev(49, "The person no longer needs the bowl")]).task_index == T5
     assert tick(p, 60, []).reasoning == "no recent events"
 
 
 def test_config_is_validated():
     with pytest.raises(ValueError, match="threshold"):
         EmbeddedConfig(threshold=0.9, strong_threshold=0.5)
+
+
+def test_ranks_every_task_that_is_due():
+    from pam.memory import ListMemory, Rule
+
+    lst = ListMemory(
+        rules=(
+            Rule("Person finishes pouring cereal", CAT[T3].action),
+            Rule("Person finishes pouring cereal or Person sits down", CAT[T2].action),
+        )
+    )
+    out = tick(EmbeddedPredictor(CAT, lst), 10, [ev(9, "Person is done pouring the cereal")])
+    # Both rules match the same caption equally: the first in memory order leads, and the
+    # other stays available to the decision step should the first be vetoed.
+    assert out.task_index == T3 and out.alternatives == (T2,)

@@ -10,16 +10,25 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from pam.eval.replay import DayReplay  # noqa: E402
+from pam.day import Day, load_day  # noqa: E402
 from pam.memory import NO_ACT, builtin_catalog  # noqa: E402
+from pam.perception import Observation  # noqa: E402
 from pam.predictor.event_driven import (  # noqa: E402
     EventDrivenPredictor,
     FlowChangeDetector,
     FlowConfig,
     calibrate_threshold,
 )
-from pam.predictor.prediction import Prediction, Window, error_kind  # noqa: E402
-from pam.sim.dataset import Day, load_day  # noqa: E402
+from pam.predictor.prediction import Prediction, error_kind  # noqa: E402
+from pam.predictor.replay import DayFeed  # noqa: E402
+
+
+def windows(day: Day):
+    """The day's windows, with frames, as the predictor service would have seen them."""
+    feed = DayFeed(day, frames=True)
+    for t in feed:
+        yield feed.inputs.window(t)
+
 
 CAT = builtin_catalog("scenario_a")
 
@@ -28,10 +37,10 @@ class CountingInner:
     """A zero-shot stand-in that always proposes T1 and records what it was given."""
 
     def __init__(self) -> None:
-        self.windows: list[Window] = []
+        self.windows: list[Observation] = []
         self.resets = 0
 
-    def predict(self, window: Window) -> Prediction:
+    def predict(self, window: Observation) -> Prediction:
         self.windows.append(window)
         return Prediction(observation="seen", reasoning="inner says T1", task_index=0)
 
@@ -63,7 +72,7 @@ def frame(day: Day, i: int) -> bytes:
 
 
 def test_flow_tells_a_static_pair_from_a_moving_one(day):
-    states = [json.loads(line) for line in (day.path / "state.jsonl").read_text().splitlines()]
+    states = list(day.truth.states())  # the test knows the truth; the baseline never does
     seated = next(s["time"]["t_s"] for s in states if s["person"]["posture"] == "seated")
     i = math.ceil(seated)
     det = FlowChangeDetector()
@@ -81,19 +90,19 @@ def test_fires_only_on_ticks_with_a_detected_change(day):
     inner = CountingInner()
     p = EventDrivenPredictor(CAT, inner)
     fired = 0
-    for tick in DayReplay(day, frames=True):
-        out = p.predict(tick.window)
+    for window in windows(day):
+        out = p.predict(window)
         if out.is_no_act:
             assert out.reasoning == "no scene change" or out.error is not None
-            if len(tick.window.frames) >= 2 and out.error is None:
+            if len(window.frames) >= 2 and out.error is None:
                 assert p.last_score is not None and p.last_score <= p.threshold
         else:
             fired += 1
             assert p.last_score is not None and p.last_score > p.threshold
             assert out.reasoning.startswith("scene change (flow")
             # The inner predictor compares the pre- and post-change frames.
-            assert inner.windows[-1].frames == tick.window.frames[-2:]
-    assert p.ticks == len(day.labels)
+            assert inner.windows[-1].frames == window.frames[-2:]
+    assert p.ticks == day.n_frames
     assert fired == p.changes == p.delegated == len(inner.windows)
     # The desk is static most of the day: changes are the exception.
     assert 0 < p.changes < p.ticks / 3
@@ -104,7 +113,7 @@ def test_fires_only_on_ticks_with_a_detected_change(day):
 def test_no_frames_is_no_act_and_never_delegates():
     inner = CountingInner()
     p = EventDrivenPredictor(CAT, inner)
-    out = p.predict(Window(t=5.0))
+    out = p.predict(Observation(t=5.0))
     assert out.task_index == NO_ACT
     assert out.error == "no_frames: event-driven baseline needs frames"
     assert error_kind(out) == "no_frames"
@@ -114,8 +123,8 @@ def test_no_frames_is_no_act_and_never_delegates():
 def test_one_frame_or_a_broken_frame_never_raises(frames):
     inner = CountingInner()
     p = EventDrivenPredictor(CAT, inner)
-    assert p.predict(Window(t=0.0, frames=frames[:1])).reasoning == "no scene change"
-    out = p.predict(Window(t=2.0, frames=(frames[0], b"not a jpeg")))
+    assert p.predict(Observation(t=0.0, frames=frames[:1])).reasoning == "no scene change"
+    out = p.predict(Observation(t=2.0, frames=(frames[0], b"not a jpeg")))
     assert out.task_index == NO_ACT and error_kind(out) == "internal"
     assert inner.windows == []
 
@@ -124,8 +133,8 @@ def test_real_zero_shot_inner_gives_valid_indices(day):
     from pam.predictor.embedded import EmbeddedPredictor
 
     p = EventDrivenPredictor(CAT, EmbeddedPredictor(CAT, None))
-    for tick in DayReplay(day, frames=True):
-        out = p.predict(tick.window)
+    for window in windows(day):
+        out = p.predict(window)
         assert out.task_index == NO_ACT or 0 <= out.task_index < len(CAT)
         if p.last_score is not None and p.last_score <= p.threshold:
             assert out.is_no_act
@@ -134,7 +143,7 @@ def test_real_zero_shot_inner_gives_valid_indices(day):
 def test_reset_forgets_the_day_and_resets_inner(frames):
     inner = CountingInner()
     p = EventDrivenPredictor(CAT, inner, FlowConfig(min_samples=2))
-    p.predict(Window(t=8.0, frames=frames))
+    p.predict(Observation(t=8.0, frames=frames))
     assert p.threshold != FlowConfig().warmup_threshold
     p.set_memory(None)  # ignored
     p.reset()

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from pam.eval.replay import DayReplay
+from pam.day import load_day
 from pam.memory import NO_ACT, builtin_catalog
+from pam.perception import ObjectSeen, Observation, SceneState
 from pam.predictor.lit import STAGES, LitConfig, LitPredictor
-from pam.predictor.prediction import TaskPredictor, Window
-from pam.sim.dataset import load_day
+from pam.predictor.prediction import TaskPredictor
+from pam.predictor.replay import DayFeed
 
 CAT = builtin_catalog("scenario_a")
 T1, T2, T3, T4, T5, T6 = range(6)
@@ -16,7 +17,8 @@ T1, T2, T3, T4, T5, T6 = range(6)
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    """Scenario A day 1 (not rendered), replayed through LIT: (ticks, predictions, stages)."""
+    """Scenario A day 1 (not rendered, perfect perception), replayed through LIT:
+    (windows, predictions, stages)."""
     from pam.sim.generate import generate_day
     from pam.sim.routine import load_routine
 
@@ -24,15 +26,17 @@ def run(tmp_path_factory):
     day = load_day(generate_day(load_routine("scenario_a"), 1, 7, out).path)
     p = LitPredictor(CAT)
     ticks, preds, stages = [], [], []
-    for tick in DayReplay(day):
-        preds.append(p.predict(tick.window))
-        ticks.append(tick)
+    feed = DayFeed(day)
+    for t in feed:
+        window = feed.inputs.window(t)
+        preds.append(p.predict(window))
+        ticks.append(window)
         stages.append({k: n.stage for k, n in p.progress.items()})
     return ticks, preds, stages, p
 
 
 def obj(state, name):
-    return next(o for o in state["objects"] if o["name"] == name)
+    return state.object(name)
 
 
 def test_graph_holds_only_objects_that_catalogue_tasks_move(run):
@@ -44,16 +48,19 @@ def test_graph_holds_only_objects_that_catalogue_tasks_move(run):
 def test_stages_follow_the_days_state(run):
     ticks, _, stages, _ = run
     seen = {"bowl": [], "cereal": [], "milk": [], "wet wipe": []}
-    for tick, st in zip(ticks, stages, strict=True):
-        state = tick.window.state
+    settle = LitConfig().settle_s
+    for i, (tick, st) in enumerate(zip(ticks, stages, strict=True)):
+        # The graph believes a report once it has held for settle_s: compare with then.
+        before = ticks[max(0, i - int(settle + 0.5))].state
+        state = tick.state
         for name, key in (("bowl", "bowl"), ("milk", "milk"), ("wet_wipe", "wet wipe")):
-            o = obj(state, name)
-            if o["place"] == "storage":
+            o, b = obj(state, name), obj(before, name)
+            if o.place == "storage" and b.place == "storage":
                 assert st[key] == "storage"
             if st[key] == "in_use":
-                assert o["touched_by_person"] or o["place"] == "hand"
+                assert o.touched or b.touched or "hand" in (o.place, b.place)
             if st[key] in ("released", "idle"):
-                assert o["place"] in ("desk", "near_person") and not o["touched_by_person"]
+                assert o.place in ("desk", "near_person") or b.place in ("desk", "near_person")
         for key in seen:
             if not seen[key] or seen[key][-1] != st[key]:
                 seen[key].append(st[key])
@@ -73,13 +80,14 @@ def test_proposes_putting_the_bowl_away_while_it_idles_on_the_desk(run):
     ticks, preds, stages, _ = run
     t5 = [i for i, p in enumerate(preds) if p.task_index == T5]
     assert t5, "LIT never proposed T5"
+    lag = int(LitConfig().settle_s + 0.5)  # a pick-up is believed this much later
     for i in t5:
-        bowl = obj(ticks[i].window.state, "bowl")
-        assert bowl["place"] == "desk" and not bowl["touched_by_person"]
+        bowl = obj(ticks[i - lag].state, "bowl")
+        assert bowl.place == "desk" and not bowl.touched
         assert stages[i]["bowl"] == "idle"
         assert "bowl released after use" in preds[i].reasoning
     # ... and only after the stall time, never right when it is set aside.
-    aside = next(i for i, tk in enumerate(ticks) if obj(tk.window.state, "bowl")["place"] == "desk")
+    aside = next(i for i, tk in enumerate(ticks) if obj(tk.state, "bowl").place == "desk")
     assert t5[0] - aside >= LitConfig().stall_s - 1
 
 
@@ -94,61 +102,69 @@ def test_conservative_valid_and_never_brings_without_evidence(run):
     assert all(pr.is_no_act for pr in preds[:30])
 
 
-def _state(t, *, holding=(), activity="idle", **objects):
-    return {
-        "time": {"day": 1, "t_s": t},
-        "person": {"posture": "seated", "activity": activity, "holding": list(holding)},
-        "objects": [
-            {
-                "name": n,
-                "place": place,
-                "state": st,
-                "touched_by_person": n in holding,
-            }
-            for n, (place, st) in objects.items()
-        ],
-    }
+def _state(t, *, holding=(), **objects):
+    return SceneState(
+        t=t,
+        posture="seated",
+        holding=tuple(holding),
+        objects=tuple(ObjectSeen(n, place, n in holding, st) for n, (place, st) in objects.items()),
+    )
+
+
+NO_SETTLE = LitConfig(settle_s=0.0)
 
 
 def test_bring_task_only_after_a_premature_put_away():
-    p = LitPredictor(CAT)
+    p = LitPredictor(CAT, NO_SETTLE)
 
     def at(t, **kw):
-        return p.predict(Window(t=t, state=_state(t, **kw)))
+        return p.predict(Observation(t=t, state=_state(t, **kw)))
 
     at(0, milk=("storage", ""))
-    at(1, milk=("hand", ""), holding=["milk"], activity="pouring")
+    at(1, milk=("hand", ""), holding=["milk"])
+    assert p.progress["milk"].stage == "carried"  # taken out of storage: a transport
+    at(2, milk=("near_person", ""))
+    assert p.progress["milk"].stage == "brought_out"
+    at(3, milk=("hand", ""), holding=["milk"])  # picked up on the desk: a use
     assert p.progress["milk"].stage == "in_use"
-    assert at(2, milk=("near_person", "")).is_no_act
-    at(3, milk=("gripper", ""))  # the robot takes it before the person is done with it
+    assert at(4, milk=("near_person", "")).is_no_act
+    at(5, milk=("gripper", ""))  # the robot takes it before the person is done with it
     assert p.progress["milk"].stage == "robot"
-    out = at(6, milk=("storage", ""))
+    out = at(8, milk=("storage", ""))
     assert out.task_index == T2 and "stored before the person was done" in out.reasoning
     # Once it is back on the desk, the evidence is used up.
-    assert at(9, milk=("near_person", "")).is_no_act
-    at(30, milk=("storage", ""), activity="putting back")
+    assert at(11, milk=("near_person", "")).is_no_act
+    at(30, milk=("storage", ""))
     assert at(31, milk=("storage", "")).is_no_act
 
 
+def test_a_momentary_glitch_does_not_move_the_graph():
+    p = LitPredictor(CAT)  # settle_s = 1.0
+    p.predict(Observation(t=0, state=_state(0, bowl=("near_person", ""))))
+    p.predict(Observation(t=0.1, state=_state(0.1, bowl=("near_person", ""))))
+    p.predict(Observation(t=0.2, state=_state(0.2, bowl=("storage", ""))))  # a wrong place
+    assert p.progress["bowl"].stage == "brought_out"
+    p.predict(Observation(t=0.3, state=_state(0.3, bowl=("near_person", ""))))
+    assert p.progress["bowl"].stage == "brought_out"
+
+
 def test_spent_state_shortens_the_stall_and_prefers_the_trash():
-    p = LitPredictor(CAT, LitConfig(stall_s=5, stall_near_s=50))
-    p.predict(Window(t=0, state=_state(0, wet_wipe=("hand", "fresh"), holding=["wet_wipe"])))
+    p = LitPredictor(CAT, LitConfig(stall_s=5, stall_near_s=50, settle_s=0.0))
+    p.predict(Observation(t=0, state=_state(0, wet_wipe=("desk", "fresh"))))
     p.predict(
-        Window(
-            t=1,
-            state=_state(1, wet_wipe=("hand", "used"), holding=["wet_wipe"], activity="wiping"),
-        )
+        Observation(t=0.5, state=_state(0.5, wet_wipe=("hand", "fresh"), holding=["wet_wipe"]))
     )
-    p.predict(Window(t=2, state=_state(2, wet_wipe=("near_person", "used"))))
+    p.predict(Observation(t=1, state=_state(1, wet_wipe=("hand", "used"), holding=["wet_wipe"])))
+    p.predict(Observation(t=2, state=_state(2, wet_wipe=("near_person", "used"))))
     assert p.progress["wet wipe"].stage == "released"
-    out = p.predict(Window(t=8, state=_state(8, wet_wipe=("near_person", "used"))))
+    out = p.predict(Observation(t=8, state=_state(8, wet_wipe=("near_person", "used"))))
     assert out.task_index == T6
 
 
 def test_no_state_or_a_broken_state_is_no_act():
     p = LitPredictor(CAT)
-    assert p.predict(Window(t=0)).reasoning.startswith("no scene state")
-    out = p.predict(Window(t=1, state={"objects": [{"place": "desk"}]}))
+    assert p.predict(Observation(t=0)).reasoning.startswith("no scene state")
+    out = p.predict(Observation(t=1, state="not a scene state"))  # type: ignore[arg-type]
     assert out.task_index == NO_ACT and out.error.startswith("internal:")
     p.reset()
     assert p.progress == {}

@@ -3,9 +3,10 @@
 from dataclasses import dataclass
 
 from pam.memory import NO_ACT, ListMemory, Rule, builtin_catalog
+from pam.perception import ObjectSeen, RobotOutcome, SceneEvent, SceneState, wire
 from pam.predictor.embedded import EmbeddedPredictor
-from pam.predictor.loop import PredictorLoop, TickInputs, state_from_pb
-from pam.predictor.prediction import SceneEvent
+from pam.predictor.loop import PredictorLoop
+from pam.predictor.window import TickInputs
 from pam.v1 import perception_pb2
 
 CAT = builtin_catalog("scenario_a")
@@ -43,11 +44,13 @@ class FakeExecutor:
         return done
 
 
-def state(milk_place="storage", holding=()):
-    return {
-        "person": {"posture": "seated", "activity": "pouring", "holding": list(holding)},
-        "objects": [{"name": "milk", "place": milk_place, "touched_by_person": "milk" in holding}],
-    }
+def state(milk_place="storage", holding=(), t=0.0):
+    return SceneState(
+        t=t,
+        posture="seated",
+        holding=tuple(holding),
+        objects=(ObjectSeen("milk", milk_place, "milk" in holding),),
+    )
 
 
 def make_loop(executor):
@@ -78,8 +81,11 @@ def test_dispatches_once_and_not_again_while_running():
     assert [d.dispatched for d in decisions] == [True, False, False, False, False]
     assert "already running" in decisions[1].veto
     assert len(ex.calls) == 1
-    loop.task_finished(ex.finish())
+    loop.task_finished(ex.finish(), "succeeded")
     assert loop.tick(15.0).dispatched
+    # The robot's own dispatches and outcomes reach the next windows.
+    outcomes = [(r.t, r.task_index, r.outcome) for r in inputs.window(15.0).robot]
+    assert outcomes == [(10.0, 1, "accepted"), (14.0, 1, "succeeded"), (15.0, 1, "accepted")]
 
 
 def test_safety_blocks_held_and_satisfied_objects():
@@ -113,27 +119,33 @@ def test_a_dead_executor_is_visible_and_does_not_pile_up():
     assert not out[-1].dispatched
 
 
-def test_window_has_events_frames_and_an_ongoing_caption():
+def test_window_has_only_what_was_perceived():
     inputs = TickInputs()
     for t in range(0, 12):
         inputs.add_frame(float(t), bytes([t]))
     inputs.add_event(SceneEvent(t=1.0, caption="old", actor="person"))
     inputs.add_event(SceneEvent(t=8.0, caption="recent", actor="person"))
-    inputs.set_state(state(holding=("milk",)))
+    inputs.add_outcome(RobotOutcome(9.0, 1, MILK, "refused", "busy"))
+    seen = state(holding=("milk",), t=10.9)
+    inputs.set_state(seen)
     w = inputs.window(11.0)
-    assert [e.caption for e in w.events][:1] == ["recent"]
-    assert w.events[-1].caption == "Person is pouring, holding the milk"
+    # The events of the last nine seconds, nothing made up from the state.
+    assert [e.caption for e in w.events] == ["recent"]
+    assert w.state is seen and w.state.held == {"milk"}
+    assert [r.outcome for r in w.robot] == ["refused"]
     assert w.frames == (bytes([3]), bytes([5]), bytes([7]), bytes([9]), bytes([11]))
 
 
-def test_state_from_pb_matches_the_state_jsonl_shape():
+def test_scene_state_round_trips_through_the_wire():
     msg = perception_pb2.SceneState()
-    msg.person.posture, msg.person.activity = "seated", "eating"
+    msg.person.posture = "seated"
     msg.person.holding.append("bowl")
     o = msg.objects.add(
         name="milk", place=perception_pb2.OBJECT_PLACE_NEAR_PERSON, touched_by_person=False
     )
     o.pose.position.x = 0.3
-    s = state_from_pb(msg)
-    assert s["objects"][0]["place"] == "near_person" and s["person"]["holding"] == ["bowl"]
+    s = wire.state_from_pb(msg)
+    assert s.object("milk").place == "near_person" and s.holding == ("bowl",)
+    assert s.object("milk").position == (0.3, 0.0, 0.0)
+    assert wire.state_from_pb(wire.state_to_pb(s, 1)) == s
     assert NO_ACT == -1

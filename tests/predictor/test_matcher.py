@@ -9,9 +9,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pam.memory import FsmMemory, ListMemory, Rule, State, Transition
-from pam.predictor.cues import conflict, profile
+from pam.memory import FsmMemory, ListMemory, Rule, State, Transition, builtin_catalog
+from pam.perception import SceneEvent
+from pam.predictor.cues import Vocabulary, conflict, profile_text
 from pam.predictor.matcher import DEFAULT_THRESHOLD, VETOED, Embedder, TriggerMatcher, shared_model
+
+VOCAB = Vocabulary(builtin_catalog("scenario_a"), ["spoon", "laptop", "coke", "water", "pill"])
+
+
+def profile(text: str):
+    return profile_text(text, VOCAB)
+
+
+def events(captions: list[str]) -> list[SceneEvent]:
+    """Captions as a plain captioner reports them (no kind, actor or objects)."""
+    return [SceneEvent(float(i), c) for i, c in enumerate(captions)]
+
 
 # (memory-style cue, caption) pairs that must match: paraphrases.
 PARAPHRASES = [
@@ -79,7 +92,7 @@ OPPOSITE = [
     ("Person pours cereal into the bowl", "Person pours milk into the bowl"),
     ("Person picks up a spoon", "Person puts down the spoon"),
 ]
-# Memory cues against wordings of the simulator's paraphrase bank (src/pam/sim/events.py).
+# Memory cues against wordings of the simulator's caption bank (src/pam/data/captions/).
 SIM_PARAPHRASES = [
     ("Person sits down at the desk", "Person settles into the chair"),
     ("Person sits down at the desk", "Person takes a seat at the desk"),
@@ -188,12 +201,14 @@ def test_rule_matches_over_a_memory(embedder):
             State("work"),
         ),
     )
-    matcher = TriggerMatcher(memory, embedder=embedder)
-    captions = [
-        "Person walks up to the desk",
-        "Person takes a seat at the desk",
-        "Person closes the laptop",
-    ]
+    matcher = TriggerMatcher(memory, embedder=embedder, vocab=VOCAB)
+    captions = events(
+        [
+            "Person walks up to the desk",
+            "Person takes a seat at the desk",
+            "Person closes the laptop",
+        ]
+    )
     first, second = matcher.match_rules(captions)
     assert (first.state, first.index, first.cue, first.caption_index) == (
         "prep",
@@ -216,13 +231,13 @@ def test_list_memory_and_the_cache(embedder):
             ),
         )
     )
-    matcher = TriggerMatcher(memory, embedder=embedder)
+    matcher = TriggerMatcher(memory, embedder=embedder, vocab=VOCAB)
     before = embedder.misses
     for _ in range(5):
-        (m,) = matcher.match_rules(["Person is done pouring the cereal"])
+        (m,) = matcher.match_rules(events(["Person is done pouring the cereal"]))
     assert m.state is None and m.score > DEFAULT_THRESHOLD
     assert embedder.misses - before == 1  # the caption was embedded once, the cue when set
-    assert matcher.match_transitions(["x"]) == []
+    assert matcher.match_transitions(events(["x"])) == []
 
 
 def test_lru_cache_is_bounded(embedder):

@@ -1,4 +1,4 @@
-"""Side-by-side frames and the Window's frame bookkeeping."""
+"""Side-by-side frames and the Observation's frame bookkeeping."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from datetime import datetime
 import pytest
 from PIL import Image
 
-from pam.predictor import Window
-from pam.predictor.frames import is_jpeg, side_by_side, to_jpeg
+from pam.predictor import Observation
+from pam.vlm.images import is_jpeg, side_by_side, to_jpeg
 
 
 def _img(size, fmt="JPEG") -> bytes:
@@ -32,9 +32,9 @@ def test_to_jpeg_keeps_jpeg_and_converts_png():
 
 
 def test_window_offsets_clock_and_limits():
-    w = Window(t=30.0, frames=(b"a",) * 5, wall_clock=datetime(2026, 1, 2, 9, 0, 5))
+    w = Observation(t=30.0, frames=(b"a",) * 5, wall_clock=datetime(2026, 1, 2, 9, 0, 5))
     assert w.frame_offsets_s == (-8, -6, -4, -2, 0)
     assert w.clock_text == "2026-01-02 09:00:05"
-    assert Window(t=12.4).clock_text == "12 s after the start of the day"
+    assert Observation(t=12.4).clock_text == "12 s after the start of the day"
     with pytest.raises(ValueError, match="at most 5"):
-        Window(t=0.0, frames=(b"a",) * 6)
+        Observation(t=0.0, frames=(b"a",) * 6)

@@ -7,8 +7,8 @@ from datetime import datetime
 import pytest
 
 from pam.memory import render
-from pam.predictor import NO_ACT, TaskPredictor, VlmConfig, VlmPredictor, Window, error_kind
-from pam.predictor.frames import is_jpeg
+from pam.predictor import NO_ACT, Observation, TaskPredictor, VlmConfig, VlmPredictor, error_kind
+from pam.vlm.images import is_jpeg
 from tests.fakes.openai_stub import Expectations, OpenAIStub, Reply, refused_url
 
 ANSWER = {"observation": "The person pours cereal.", "reasoning": "Milk is next.", "task_index": 1}
@@ -26,8 +26,8 @@ def _config(url: str, **kw) -> VlmConfig:
 
 
 @pytest.fixture
-def window(frames) -> Window:
-    return Window(t=42.0, frames=frames, wall_clock=datetime(2026, 3, 2, 8, 15, 42))
+def window(frames) -> Observation:
+    return Observation(t=42.0, frames=frames, wall_clock=datetime(2026, 3, 2, 8, 15, 42))
 
 
 def _predictor(stub, catalog, memory=None, **kw) -> VlmPredictor:
@@ -181,7 +181,7 @@ def test_wrong_api_key_is_flagged_by_the_stub(stub, catalog, window):
 
 def test_no_frames_is_no_act_without_a_call(stub, catalog):
     with _predictor(stub, catalog) as p:
-        assert error_kind(p.predict(Window(t=0.0))) == "no_frames"
+        assert error_kind(p.predict(Observation(t=0.0))) == "no_frames"
     assert stub.requests == []
 
 

@@ -1,17 +1,37 @@
-"""The embedded reflector applies appendix F's rules to days the test generates."""
+"""The embedded reflector applies appendix F's rules to what was perceived on generated days.
 
-from pathlib import Path
+The tests read each day's truth (the action log) to check the memory against what really
+happened; the reflector itself is only ever given ``Day.observation()``.
+"""
 
 import pytest
 
-from pam.memory import FsmMemory, ListMemory, Rule, State, Transition, to_dict, validate
-from pam.reflector.embedded import IN_MOTION, PREEMPTABLE, TAKEOVER, EmbeddedReflector, segment
-from pam.reflector.reflection import DayMaterial
-from pam.sim.dataset import load_day
+from pam.day import load_day
+from pam.memory import (
+    FsmMemory,
+    ListMemory,
+    Rule,
+    State,
+    Transition,
+    builtin_catalog,
+    to_dict,
+    validate,
+)
+from pam.perception import RobotOutcome
+from pam.reflector.embedded import EmbeddedReflector
+from pam.reflector.timeline import Timeline
 from pam.sim.desk import DeskSim
-from pam.sim.events import PerceptionNoise
 from pam.sim.generate import generate_day, write_logs
+from pam.sim.perception import REALISTIC_NOISE, Perception
 from pam.sim.routine import load_routine
+
+# The person's own actions that a catalogue task could take over, and where they end.
+TAKEOVER = {
+    "fetch_from_storage": "next to the person",
+    "put_back": "in the designated storage area",
+    "throw_away": "in the trash can",
+}
+PREEMPTABLE_KINDS = {"take", "fetch_from_storage", "put_back", "throw_away"}
 
 
 @pytest.fixture(scope="module")
@@ -32,9 +52,9 @@ def fsm_reflector(routine):
 
 
 def performed_tasks(day) -> set[int]:
-    """Catalogue tasks the person performed, straight from the action log."""
+    """Catalogue tasks the person performed, straight from the (true) action log."""
     out = set()
-    for a in day.actions:
+    for a in day.truth.actions:
         if a.actor == "person" and a.kind in TAKEOVER and a.objects:
             idx = day.catalog.index_of(
                 f"Pick up the {a.objects[0].replace('_', ' ')} and place it {TAKEOVER[a.kind]}."
@@ -45,7 +65,7 @@ def performed_tasks(day) -> set[int]:
 
 
 def test_build_mirrors_only_what_the_person_did(day1, fsm_reflector):
-    r = fsm_reflector.reflect(DayMaterial(day=1, day_dir=day1.path), None)
+    r = fsm_reflector.reflect(day1.observation(), None)
     assert r.ok, r.error
     m = r.memory
     assert isinstance(m, FsmMemory)
@@ -60,44 +80,53 @@ def test_build_mirrors_only_what_the_person_did(day1, fsm_reflector):
 
 
 def test_cues_are_valid_triggers(day1, fsm_reflector):
-    m = fsm_reflector.reflect(DayMaterial(day=1, day_dir=day1.path), None).memory
+    m = fsm_reflector.reflect(day1.observation(), None).memory
     by_caption = {e.caption: e for e in day1.events}
+    true = {(round(e.t, 1), e.kind): e for e in day1.truth.events()}
     for _, rule in m.iter_rules():
         obj = day1.catalog[day1.catalog.index_of(rule.action)].object
         for clause in rule.clauses:
             e = by_caption[clause]  # every cue is something perception reported
             assert e.actor == "person"
-            assert e.kind not in PREEMPTABLE  # the robot could not pre-empt it
+            assert e.kind not in PREEMPTABLE_KINDS  # the robot could not pre-empt it
+            assert (round(e.t, 1), e.kind) in true  # perfect perception: a real event
             names = {o.replace("_", " ") for o in e.objects}
-            assert not (obj in names and e.kind in IN_MOTION), (clause, rule.action)
+            in_motion = e.kind.endswith("_start") or e.kind == "take_pill"
+            assert not (obj in names and in_motion), (clause, rule.action)
 
 
 def test_phases_follow_the_activities(day1, fsm_reflector):
-    segs = segment([e for e in day1.events if e.actor == "person"])
-    phases = [s.phase for s in segs]
-    assert phases[0] == "arriving" and phases[-1] == "leaving"
-    assert {"preparing_food", "eating", "working"} <= set(phases)
-    m = fsm_reflector.reflect(DayMaterial(day=1, day_dir=day1.path), None).memory
-    assert m.initial_state == "arriving"
-    for a, b in zip(segs, segs[1:], strict=False):
-        assert b.phase in {t.to for t in m.state(a.phase).next}
+    m = fsm_reflector.reflect(day1.observation(), None).memory
+    ids = m.state_ids
+    assert ids[0] == m.initial_state == "arriving" and "leaving" in ids
+    # One phase per object the person was busy with on the desk: the meal, the work.
+    assert {"with_cereal", "with_milk", "with_bowl", "with_laptop", "with_wet_wipe"} <= set(ids)
+    # The phases chain in the order they happened, each transition on a perceived event.
+    captions = {e.caption for e in day1.events}
+    for s in m.states:
+        for t in s.next:
+            assert t.to in ids and t.on in captions
+    assert "with_cereal" in {t.to for t in m.state("arriving").next}
+    assert not m.state("leaving").next
 
 
 def test_update_broadens_and_keeps_old_cues(routine, day1, fsm_reflector, tmp_path):
     generate_day(routine, 2, 8, tmp_path)
     day2 = load_day(tmp_path / "day_02", check_frames=False)
-    prior = fsm_reflector.reflect(DayMaterial(day=1, day_dir=day1.path), None).memory
-    new = fsm_reflector.reflect(DayMaterial(day=2, day_dir=day2.path), prior).memory
+    prior = fsm_reflector.reflect(day1.observation(), None).memory
+    new = fsm_reflector.reflect(day2.observation(), prior).memory
     old_rules = {(s, r.action): r for s, r in prior.iter_rules()}
     for (s, action), r in old_rules.items():
         after = next(x for st, x in new.iter_rules() if st == s and x.action == action)
         assert set(r.clauses) <= set(after.clauses)  # nothing dropped
     assert new.n_rules >= prior.n_rules
     # A rule that fired in time on every occurrence is left alone.
-    fired = [(t, k) for k in range(6) for t in range(0, 400)]
-    same = fsm_reflector.reflect(
-        DayMaterial(day=2, day_dir=day2.path, decisions=fired), prior
-    ).memory
+    fired = tuple(
+        RobotOutcome(float(t), k, day2.catalog[k].action, "dispatched")
+        for k in range(6)
+        for t in range(0, 400)
+    )
+    same = fsm_reflector.reflect(day2.observation(robot=fired, replayed=True), prior).memory
     assert sum(len(r.clauses) for _, r in same.iter_rules()) <= sum(
         len(r.clauses) for _, r in new.iter_rules()
     )
@@ -105,32 +134,33 @@ def test_update_broadens_and_keeps_old_cues(routine, day1, fsm_reflector, tmp_pa
 
 def test_feedback_is_authoritative(day1, routine):
     lst = EmbeddedReflector("list", routine.catalog)
-    m = lst.reflect(
-        DayMaterial(day=1, day_dir=day1.path, feedback="Please don't bring me the milk."), None
-    ).memory
+    m = lst.reflect(day1.observation(feedback="Please don't bring me the milk."), None).memory
     assert isinstance(m, ListMemory)
     assert all("milk" not in r.action for r in m.rules)
 
 
 def test_a_rule_the_person_undid_is_removed(routine, tmp_path):
     """Closed loop: the robot brings the cereal while the person works; they put it back."""
-    sim = DeskSim(routine, "day1", 3, day=1, noise=PerceptionNoise())
-    done = False
+    sim = DeskSim(routine, "day1", 3, day=1)
+    t_done = None
     while not sim.done:
         sim.step()
         if (
-            not done
+            t_done is None
             and sim.world.person.activity == "typing"
             and sim.world.place_of("cereal") == "storage"
+            and sim.perform("T1").accepted
         ):
-            done = sim.perform("T1").accepted
-    assert done
+            t_done = sim.time
+    assert t_done is not None
     folder = tmp_path / "day_01"
     folder.mkdir()
-    write_logs(folder, routine, sim, sim.result(), 3, PerceptionNoise())
+    write_logs(folder, routine, sim, sim.result(), 3)
     day = load_day(folder, check_frames=False)
-    undo = [a for a in day.actions if a.actor == "person" and a.reaction and a.kind == "put_back"]
-    assert undo and undo[0].objects == ("cereal",)  # visible in the log
+    undo = [
+        a for a in day.truth.actions if a.actor == "person" and a.reaction and a.kind == "put_back"
+    ]
+    assert undo and undo[0].objects == ("cereal",)  # visible in the true log
     t1 = "Pick up the cereal and place it next to the person."
     prior = FsmMemory(
         initial_state="arriving",
@@ -138,23 +168,50 @@ def test_a_rule_the_person_undid_is_removed(routine, tmp_path):
             State(
                 id="arriving",
                 rules=(Rule("Person sits down at the desk", t1),),
-                next=(Transition("working", "x"),),
+                next=(Transition("with_laptop", "x"),),
             ),
-            State(id="working", rules=(Rule("Person starts typing on the laptop", t1),)),
+            State(id="with_laptop", rules=(Rule("Person starts typing on the laptop", t1),)),
         ),
     )
-    new = (
-        EmbeddedReflector("fsm", routine.catalog)
-        .reflect(DayMaterial(day=1, day_dir=day.path), prior)
-        .memory
-    )
-    assert all(r.action != t1 for r in new.state("working").rules)  # it fired there and was undone
-    assert any(r.action == t1 for r in new.state("arriving").rules)  # the good one stays
+    # What the robot knows: it carried T1 out then; the tracker saw the person undo it.
+    robot = (RobotOutcome(t_done, 0, t1, "succeeded"),)
+    new = EmbeddedReflector("fsm", routine.catalog).reflect(day.observation(robot=robot), prior)
+    assert all(r.action != t1 for r in new.memory.state("with_laptop").rules)  # undone there
+    assert any(r.action == t1 for r in new.memory.state("arriving").rules)  # the good one stays
 
 
-def test_bad_day_folder_keeps_the_prior(routine):
+def test_another_catalogue_keeps_the_prior(day1):
     prior = ListMemory()
-    r = EmbeddedReflector("list", routine.catalog).reflect(
-        DayMaterial(day=1, day_dir=Path("/nonexistent")), prior
-    )
+    r = EmbeddedReflector("list", builtin_catalog("scenario_b")).reflect(day1.observation(), prior)
     assert r.memory is prior and r.error.startswith("bad_input")
+
+
+def test_noisy_captions_only_perception_still_gives_a_memory(routine, tmp_path):
+    """A plain captioner (no kind, actor or objects) and a noisy tracker: the reflector
+    works from the words and the tracker alone."""
+    perception = Perception(REALISTIC_NOISE, structured=False)
+    generate_day(routine, 1, 11, tmp_path, perception=perception)
+    day = load_day(tmp_path / "day_01", check_frames=False)
+    assert all(not e.kind and not e.objects for e in day.events)
+    m = EmbeddedReflector("fsm", routine.catalog).reflect(day.observation(), None).memory
+    tasks = {day.catalog.index_of(r.action) for _, r in m.iter_rules()}
+    assert len(tasks) >= 4 and None not in tasks
+    assert validate(to_dict(m)).ok
+
+
+def test_timeline_settles_glitches_and_splits_holds():
+    from pam.perception import ObjectSeen, SceneState
+
+    def at(t, place, touched=False):
+        return SceneState(t=t, objects=(ObjectSeen("jug", place, touched),))
+
+    states = [at(0, "storage"), at(0.5, "desk"), at(0.7, "storage")]  # a 0.2 s glitch
+    states += [at(t / 10, "hand", True) for t in range(10, 120)]  # fetched, then used
+    states += [at(t / 10, "near_person") for t in range(120, 150)]
+    tl = Timeline(states, {"jug": [6.0]})  # an event about the jug at 6 s ends the fetch
+    assert [s.place for s in tl.segments["jug"]] == ["storage", "hand", "near_person"]
+    (move,) = tl.moves("jug")
+    assert (move.source, move.to) == ("storage", "near_person")
+    transport, use = tl.split(move)
+    assert transport == (1.0, 6.0) and use == (6.0, 12.0)
+    assert [(a.name, a.start) for a in tl.activities()] == [("jug", 6.0)]

@@ -7,8 +7,8 @@ import io
 import pytest
 from PIL import Image
 
-from pam.predictor.frames import is_jpeg
 from pam.reflector import frame_paths, load_frames, sample_uniform
+from pam.vlm.images import is_jpeg
 
 
 def test_sample_uniform_spreads_over_the_day():

@@ -7,12 +7,37 @@ import json
 
 import pytest
 
-from pam.memory import ListMemory, to_dict
+from pam.memory import ListMemory, builtin_catalog, to_dict
+from pam.perception import DayObservation, RobotOutcome, SceneEvent
 from pam.predictor import VlmConfig
-from pam.reflector import DayMaterial, Reflector, VlmReflector
+from pam.reflector import Reflector, VlmReflector
 from tests.fakes.openai_stub import Expectations, Reply, refused_url
 
-SUMMARY = "08:00:05 person sits down at the desk\n08:00:40 robot brings the cereal\n08:02:10 person puts the milk away"
+EVENTS = (
+    SceneEvent(5.0, "Person sits down at the desk", "sit_down", "person"),
+    SceneEvent(130.0, "Person puts the milk away", "put_back", "person", ("milk",)),
+)
+ROBOT = (RobotOutcome(40.0, 0, "Pick up the cereal and place it next to the person.", "succeeded"),)
+# What the reflector's summary of that day says (pam.reflector.summary).
+SUMMARY = (
+    "00:05 Person sits down at the desk\n"
+    "00:40 Robot did: Pick up the cereal and place it next to the person.\n"
+    "02:10 Person puts the milk away"
+)
+
+
+def perceived_day(day, frames=(), summary="", feedback=""):
+    """A perceived day for the tests: frames, and when ``summary`` is asked for, the events
+    and robot outcomes it summarises."""
+    full = bool(summary)
+    return DayObservation(
+        day=day,
+        catalog=builtin_catalog("scenario_a"),
+        events=EVENTS if full else (),
+        robot=ROBOT if full else (),
+        frames=frames,
+        feedback=feedback,
+    )
 
 
 def _reflector(stub, kind, catalog=None, **kw) -> VlmReflector:
@@ -51,7 +76,7 @@ def test_build_fsm_from_day_one(stub, catalog, day_frames, fsm_day1):
     )
     stub.script(Reply.fenced(to_dict(fsm_day1), reasoning="The person first sat down..."))
     with _reflector(stub, "fsm", catalog) as r:
-        result = r.build(DayMaterial(day=1, frames=day_frames))
+        result = r.build(perceived_day(day=1, frames=day_frames))
     assert result.ok and result.memory == fsm_day1
     assert result.reasoning == "The person first sat down..."
     assert (result.calls, result.repaired) == (1, False)
@@ -73,7 +98,7 @@ def test_update_list_sends_memory_summary_and_feedback(stub, day_frames, list_da
     # The paper's list memory has a bowl -> person rule outside scenario A's catalogue: no catalogue.
     with _reflector(stub, "list") as r:
         r.n_frames = 50
-        day = DayMaterial(
+        day = perceived_day(
             day=6, frames=day_frames, summary=SUMMARY, feedback="Bring the milk sooner."
         )
         result = r.update(day, list_day5)
@@ -97,7 +122,7 @@ def test_one_repair_round_trip_fixes_an_invalid_answer(stub, day_frames, fsm_day
         Reply.json(to_dict(fsm_day1), reasoning="fixed"),
     )
     with _reflector(stub, "fsm") as r:
-        result = r.reflect(DayMaterial(day=2, frames=day_frames, summary=SUMMARY), fsm_day1)
+        result = r.reflect(perceived_day(day=2, frames=day_frames, summary=SUMMARY), fsm_day1)
     assert result.ok and result.repaired and result.calls == 2
     assert result.memory == fsm_day1
     assert "first" in result.reasoning and "fixed" in result.reasoning
@@ -110,7 +135,7 @@ def test_one_repair_round_trip_fixes_an_invalid_answer(stub, day_frames, fsm_day
 def test_still_invalid_after_repair_keeps_the_prior(stub, day_frames, fsm_day1, fsm_day5):
     stub.script(Reply.json(_broken(fsm_day5)), Reply(content="I cannot do this."))
     with _reflector(stub, "fsm") as r:
-        result = r.reflect(DayMaterial(day=3, frames=day_frames), fsm_day1)
+        result = r.reflect(perceived_day(day=3, frames=day_frames), fsm_day1)
     assert result.memory is fsm_day1 and result.calls == 2 and not result.repaired
     assert result.error.startswith("invalid_memory") and "no_json" in result.error
 
@@ -118,7 +143,7 @@ def test_still_invalid_after_repair_keeps_the_prior(stub, day_frames, fsm_day1, 
 def test_failed_first_day_has_no_memory(stub, day_frames):
     stub.script(Reply.malformed(), Reply.malformed())
     with _reflector(stub, "list") as r:
-        result = r.build(DayMaterial(day=1, frames=day_frames))
+        result = r.build(perceived_day(day=1, frames=day_frames))
     assert result.memory is None and result.error.startswith("invalid_memory")
 
 
@@ -133,7 +158,7 @@ def test_wrong_kind_and_unknown_action_are_sent_back(stub, catalog, day_frames, 
     }
     stub.script(Reply.json(bad), Reply.json(to_dict(fsm_day1)))
     with _reflector(stub, "fsm", catalog) as r:
-        result = r.build(DayMaterial(day=1, frames=day_frames))
+        result = r.build(perceived_day(day=1, frames=day_frames))
     assert result.ok and result.repaired
     repair = stub.requests[1].body["messages"][3]["content"]
     assert "expected an FSM memory" in repair and "spoon" in repair
@@ -142,7 +167,7 @@ def test_wrong_kind_and_unknown_action_are_sent_back(stub, catalog, day_frames, 
 def test_think_block_in_content_becomes_reasoning(stub, day_frames, fsm_day1):
     stub.script(Reply(content="<think>sat, poured, ate</think>\n" + json.dumps(to_dict(fsm_day1))))
     with _reflector(stub, "fsm") as r:
-        result = r.build(DayMaterial(day=1, frames=day_frames))
+        result = r.build(perceived_day(day=1, frames=day_frames))
     assert result.ok and result.reasoning == "sat, poured, ate"
 
 
@@ -157,29 +182,29 @@ def test_think_block_in_content_becomes_reasoning(stub, day_frames, fsm_day1):
 def test_transport_failures_keep_the_prior(stub, day_frames, fsm_day1, replies, kind):
     stub.script(*replies)
     with _reflector(stub, "fsm", timeout_s=0.3) as r:
-        result = r.reflect(DayMaterial(day=2, frames=day_frames), fsm_day1)
+        result = r.reflect(perceived_day(day=2, frames=day_frames), fsm_day1)
     assert result.memory is fsm_day1 and result.error.startswith(kind)
 
 
 def test_connection_refused_keeps_the_prior(day_frames, fsm_day1):
     cfg = VlmConfig.for_reflector(base_url=refused_url(), backoff_s=0.01)
     with VlmReflector("fsm", cfg) as r:
-        result = r.reflect(DayMaterial(day=2, frames=day_frames[:3]), fsm_day1)
+        result = r.reflect(perceived_day(day=2, frames=day_frames[:3]), fsm_day1)
     assert result.memory is fsm_day1 and result.error.startswith("connection")
 
 
 def test_kind_mismatch_and_missing_frames_need_no_call(stub, list_day5):
     with _reflector(stub, "fsm") as r:
-        assert r.reflect(DayMaterial(day=2, frames=[b"x"]), list_day5).error.startswith(
+        assert r.reflect(perceived_day(day=2, frames=[b"x"]), list_day5).error.startswith(
             "bad_request"
         )
-        assert r.reflect(DayMaterial(day=2), None).error.startswith("no_frames")
+        assert r.reflect(perceived_day(day=2), None).error.startswith("no_frames")
     assert stub.requests == []
 
 
 def test_a_failed_repair_call_keeps_the_prior(stub, day_frames, fsm_day1):
     stub.script(Reply.malformed(), Reply.server_error(), Reply.server_error())
     with _reflector(stub, "fsm") as r:
-        result = r.reflect(DayMaterial(day=2, frames=day_frames), fsm_day1)
+        result = r.reflect(perceived_day(day=2, frames=day_frames), fsm_day1)
     assert result.memory is fsm_day1 and result.calls == 2
     assert result.error.startswith("server_error") and "repair" in result.error

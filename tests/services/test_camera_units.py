@@ -12,8 +12,8 @@ from pam_camera_service.config import CameraConfig, Source
 from pam_camera_service.feed import side_by_side
 from pam_camera_service.recorder import DayRecorder
 
+from pam.day import load_day
 from pam.memory.catalog import builtin_catalog
-from pam.sim.dataset import load_day
 from pam.v1 import common_pb2, perception_pb2
 
 
@@ -108,7 +108,7 @@ def test_recorder_writes_a_loadable_day_fills_gaps_and_resumes(tmp_path: Path) -
     day = load_day(folder)
     assert day.n_frames == 6 and day.meta["gaps"] == [2, 3, 5] and day.meta["resumed"] is True
     assert [e.kind for e in day.events] == ["enter", "sit_down"]  # in time order
-    assert {fl.label for fl in day.labels} == {"NO_ACT"}
+    assert not day.has_truth  # a recording is what was perceived: no labels, no truth
     assert day.frame_path(3, "pair").read_bytes() == _jpeg(1)  # filled from frame 1
 
 

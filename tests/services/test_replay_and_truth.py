@@ -15,8 +15,8 @@ from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
 from pam_robot_sim_service.service import RobotSimService
 
 from pam.bus.session import ZenohConfig
+from pam.day import load_day
 from pam.memory.catalog import builtin_catalog
-from pam.sim.dataset import load_day
 from pam.v1 import common_pb2, perception_pb2
 from tests.services.conftest import ep, free_port
 
@@ -63,7 +63,9 @@ def test_robot_sim_writes_its_ground_truth(tmp_path: Path) -> None:
     assert RobotSimService(config).run() == 0
     day = load_day(tmp_path / "day_01")
     assert day.meta["source"] == "sim" and day.n_frames == 12
-    assert sum(1 for _ in day.states()) == 120
+    assert sum(1 for _ in day.truth.states()) == 120
+    # What went on the bus is what the perception module reported, with its noise.
+    assert day.meta["perception"]["noise"]["miss"] > 0 and len(day.states) == 120
 
 
 def test_robot_sim_config_names_the_bad_value() -> None:

@@ -18,7 +18,7 @@ from pam.bus import keys
 from pam.bus.keys import health_key
 from pam.bus.service_keys import CAMERA_DAY_RECORDED, SIM_PICK_PLACE
 from pam.bus.session import subscribe
-from pam.sim.dataset import load_day
+from pam.day import load_day
 from pam.v1 import common_pb2, decision_pb2, perception_pb2
 from tests.services.conftest import Seen, alive, ep, free_port, gone, watch_health
 
@@ -131,6 +131,8 @@ def test_camera_restart_catches_up(hub, spawn, tmp_path: Path) -> None:
     assert day.n_frames == int(seen["day_end"].items[0].time.t_s) + 1
     # The events published while it was down came back from robot_sim's event history.
     published = sorted((round(e.time.t_s, 3), e.kind) for e in seen["events"].items)
-    assert sorted((e.time, e.kind) for e in day.events) == published
+    assert sorted((e.t, e.kind) for e in day.events) == published
+    # The tracker's reports were recorded too (all but those of the minutes it was down).
+    assert day.states and all(a.t < b.t for a, b in zip(day.states, day.states[1:], strict=False))
     assert sim.proc.wait(30) == 0
     assert camera.terminate() == 0

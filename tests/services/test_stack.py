@@ -11,11 +11,11 @@ import pytest
 
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
+from pam.day import load_day
 from pam.demo.stack import DecisionLog, DemoConfig, Stack
 from pam.memory import load
 from pam.memory.client import RemoteMemoryStore
 from pam.memory.store import MemoryKey
-from pam.sim.dataset import load_day
 from pam.v1 import decision_pb2
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "memories" / "fsm_day5.yaml"
@@ -66,7 +66,7 @@ def test_frames_decisions_tasks_and_a_new_memory(stack):
     )  # it followed the memory
     assert any(d.dispatched for d in decisions.values())
     day = load_day(day_dir, check_frames=False)
-    robot = [a for a in day.actions if a.actor == "robot"]
+    robot = [a for a in day.truth.actions if a.actor == "robot"]
     assert any(a.result == "done" for a in robot), robot  # the executor's task happened in the sim
     versions = [v.version for v in store.history(key)]
     assert versions == list(range(1, len(versions) + 1)) and len(versions) >= 2

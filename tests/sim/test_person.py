@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from pam.sim.actions import ActionRecord
+from pam.day.truth import ActionRecord
 from pam.sim.desk import DeskSim
 from pam.sim.routine import Routine
 

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 from pam.cli.main import main
-from pam.sim.dataset import load_day
+from pam.day import load_day
 from pam.sim.desk import DeskSim
 from pam.sim.generate import RenderConfig, generate
 from pam.sim.layout import HIDDEN

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pam.sim.schema import SchemaValidator
+from pam.schema import SchemaValidator
 
 SCHEMA = {
     "type": "object",

@@ -1,13 +1,13 @@
-"""``DayRecorder``: writes what the camera saw as pam.day/v1 day folders (docs/day-format.md).
+"""``DayRecorder``: writes what the robot perceived as pam.day/v2 day folders (docs/day-format.md).
 
-Each day is recorded into ``.day_NN.partial`` (frames at the feed rate, events.jsonl
-appended line by line) and renamed to ``day_NN`` when the day ends, so a reader never sees
-half a day. A camera that is killed and restarted mid-day resumes the partial folder (and adds each event once, whatever the
+Each day is recorded into ``.day_NN.partial`` (frames at the feed rate, events.jsonl and
+the tracker's scene.jsonl appended line by line) and renamed to ``day_NN`` when the day
+ends, so a reader never sees half a day. A camera that is killed and restarted mid-day resumes the partial folder (and adds each event once, whatever the
 order it arrives in: live or from robot_sim's event history). At the
 end, frames that were never received (the camera was down) are filled with the nearest
 earlier frame so that frame ``i`` exists for every ``i``; ``meta.json`` lists them under
-``gaps`` so a consumer can tell. A recording has no ground truth: every label is NO_ACT and
-``occurrences`` is empty (the reflector reads the events; the evaluation uses simulated days).
+``gaps`` so a consumer can tell. A recording has only the perceived part (no ``truth/``):
+the reflector reads it; the evaluation scores simulated or annotated days.
 """
 
 from __future__ import annotations
@@ -18,24 +18,17 @@ import shutil
 from pathlib import Path
 from typing import IO
 
+from pam.day import FRAME_PATTERN, VIEWS, perceived_meta
 from pam.memory.catalog import TaskCatalog
-from pam.sim.annotation import NO_ACT
-from pam.sim.dataset import DAY_FORMAT, FRAME_PATTERN, labels_csv
+from pam.perception import wire
 from pam.v1 import perception_pb2
 
-VIEWS = ("pair", "left_back", "right_back")
 _DAY_DIR = re.compile(r"^day_(\d+)$")
 
 
 def event_record(event: perception_pb2.SceneEvent) -> dict:
     """A SceneEvent as an events.jsonl line (the fields of pam.v1.SceneEvent)."""
-    return {
-        "time": {"day": event.time.day, "t_s": round(event.time.t_s, 3)},
-        "caption": event.caption,
-        "kind": event.kind,
-        "actor": event.actor or "person",
-        "objects": list(event.objects),
-    }
+    return wire.event_from_pb(event).to_json(event.time.day)
 
 
 def _event_key(record: dict) -> tuple:
@@ -71,10 +64,15 @@ class _Day:
         # What is already recorded, so that catching up after a restart adds no duplicate.
         self.seen = {_event_key(json.loads(line)) for line in _lines(events)}
         self.events: IO[str] = events.open("a")
+        scene = self.partial / "scene.jsonl"
+        lines = _lines(scene)
+        self.last_state_t = json.loads(lines[-1])["time"]["t_s"] if lines else -1.0
+        self.states: IO[str] = scene.open("a")
         self.size: tuple[int, int] | None = None
 
     def close(self) -> None:
         self.events.close()
+        self.states.close()
 
 
 class DayRecorder:
@@ -134,6 +132,17 @@ class DayRecorder:
         d.events.flush()
         return True
 
+    def state(self, state: perception_pb2.SceneState) -> bool:
+        """Append the tracker's scene state to its day (in time order; later repeats dropped)."""
+        d = self._open(state.time.day)
+        if d is None or state.time.t_s <= d.last_state_t:
+            return False
+        d.last_state_t = state.time.t_s
+        record = wire.state_from_pb(state).to_json(state.time.day)
+        d.states.write(json.dumps(record, separators=(",", ":")) + "\n")
+        d.states.flush()
+        return True
+
     def finish(self, day: int, end_t: float | None = None) -> Path | None:
         """Finalise ``day`` (gap-fill, meta.json, labels.csv, rename); its folder, or None."""
         d = self._day
@@ -157,31 +166,17 @@ class DayRecorder:
                 src = d.partial / FRAME_PATTERN.format(view=view, index=donor)
                 if src.exists():
                     shutil.copyfile(src, d.partial / FRAME_PATTERN.format(view=view, index=i))
-        width, height = d.size or (None, None)
-        labels = [NO_ACT] * n
-        meta = {
-            "format": DAY_FORMAT,
-            "source": "recording",
-            "routine": self.catalog.name,
-            "day": day,
-            "seed": None,
-            "variant": None,
-            "fps": self.fps,
-            "frames": n,
-            "duration_s": round((n - 1) / self.fps, 3) if n else 0.0,
-            "rendered": n > 0,
-            "views": list(VIEWS) if n else [],
-            "width": width,
-            "height": height,
-            "frame_pattern": FRAME_PATTERN,
-            "catalog": self.catalog.to_dict(),
-            "labels": self.catalog.labels,
-            "label_counts": {NO_ACT: n},
-            "occurrences": [],
-            "gaps": gaps,
-            "resumed": d.resumed,
-        }
-        (d.partial / "labels.csv").write_text(labels_csv(labels, self.fps))
+        meta = perceived_meta(
+            source="recording",
+            routine=self.catalog.name,
+            day=day,
+            fps=self.fps,
+            frames=n,
+            catalog=self.catalog,
+            size=(d.size or (None, None)) if n else None,
+            gaps=gaps,
+            resumed=d.resumed,
+        )
         (d.partial / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
         d.partial.rename(d.final)
         self._apply_retention()

@@ -63,7 +63,8 @@ class CameraService:
         self._history_days: set[int] = set()
 
     def _put(self, msg: Message) -> None:
-        if isinstance(msg, perception_pb2.Frame) and self.inbox.qsize() > MAX_BACKLOG:
+        droppable = isinstance(msg, perception_pb2.Frame | perception_pb2.SceneState)
+        if droppable and self.inbox.qsize() > MAX_BACKLOG:
             self.dropped += 1
             return
         self.inbox.put(msg)
@@ -93,6 +94,15 @@ class CameraService:
                 subs.append(
                     subscribe(session, keys.DAY_END.key(robot), decision_pb2.DayEnd, self._put)
                 )
+                if self.recorder is not None:  # the tracker's reports go into the recording
+                    subs.append(
+                        subscribe(
+                            session,
+                            keys.SCENE_STATE.key(robot),
+                            perception_pb2.SceneState,
+                            self._put,
+                        )
+                    )
             source = self._start_source(session)
             # Declared last, so that a peer that sees the token also sees the subscriptions.
             token = declare_health(session, robot, "camera")
@@ -158,6 +168,9 @@ class CameraService:
             elif isinstance(msg, perception_pb2.SceneEvent):
                 if self.recorder is not None:
                     self.recorder.event(msg)
+            elif isinstance(msg, perception_pb2.SceneState):
+                if self.recorder is not None:
+                    self.recorder.state(msg)
             elif isinstance(msg, decision_pb2.DayEnd):
                 self._day_end(msg)
 
@@ -221,5 +234,7 @@ class CameraService:
         publish(
             self.session,
             CAMERA_DAY_RECORDED.key(self.config.robot),
-            decision_pb2.DayEnd(time=msg.time, recording_dir=os.fspath(folder)),
+            decision_pb2.DayEnd(
+                time=msg.time, recording_dir=os.fspath(folder), feedback=msg.feedback
+            ),
         )

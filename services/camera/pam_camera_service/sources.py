@@ -18,7 +18,8 @@ from google.protobuf.message import Message
 from pam.bus import keys
 from pam.bus.clock import WallClock
 from pam.bus.session import publish
-from pam.sim.dataset import load_day
+from pam.day import load_day
+from pam.perception import wire
 from pam.v1 import common_pb2, decision_pb2, perception_pb2
 from pam_camera_service.feed import JPEG, encode_jpeg
 
@@ -39,7 +40,8 @@ def _frame(view: str, day: int, t: float, seq: int, data: bytes, w: int, h: int)
 
 
 class DayReplay(threading.Thread):
-    """Replays a day folder at ``speed`` (0 = max): raw views, events, clock, DayEnd."""
+    """Replays a day folder at ``speed`` (0 = max): raw views, events, the tracker's scene
+    states, clock, DayEnd (only the day's perceived part: a recording needs no truth)."""
 
     def __init__(
         self,
@@ -78,8 +80,9 @@ class DayReplay(threading.Thread):
 
     def run(self) -> None:
         day_n, fps = int(self.day.meta["day"]), self.day.fps
-        events = sorted(self.day.events, key=lambda e: e.time)
-        ei, wall0, next_clock = 0, time.monotonic(), 0.0
+        events = self.day.events
+        states = self.day.states
+        ei, si, wall0, next_clock = 0, 0, time.monotonic(), 0.0
         w = int(self.day.meta.get("width") or 0)
         h = int(self.day.meta.get("height") or 0)
         t = 0.0
@@ -91,17 +94,12 @@ class DayReplay(threading.Thread):
                 max(0.0, wall0 + t / self.speed - time.monotonic())
             ):
                 return
-            while ei < len(events) and events[ei].time <= t:
-                e = events[ei]
-                msg = perception_pb2.SceneEvent(
-                    time=common_pb2.SimTime(day=day_n, t_s=e.time),
-                    caption=e.caption,
-                    kind=e.kind,
-                    actor=e.actor,
-                    objects=list(e.objects),
-                )
-                self._out(keys.SCENE_EVENTS.key(self.robot), msg)
+            while ei < len(events) and events[ei].t <= t:
+                self._out(keys.SCENE_EVENTS.key(self.robot), wire.event_to_pb(events[ei], day_n))
                 ei += 1
+            while si < len(states) and states[si].t <= t:
+                self._out(keys.SCENE_STATE.key(self.robot), wire.state_to_pb(states[si], day_n))
+                si += 1
             for view, data in self._views(i):
                 frame = _frame(view, day_n, t, i, data, w, h)
                 self._out(keys.CAMERA_RAW.key(self.robot, view=view), frame)

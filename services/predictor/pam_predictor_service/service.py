@@ -19,8 +19,9 @@ from pam.bus.clock import RemoteClock
 from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish, subscribe
 from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
-from pam.predictor.loop import DecisionRecord, PredictorLoop, TickInputs, state_from_pb
-from pam.predictor.prediction import SceneEvent
+from pam.perception import wire
+from pam.predictor.loop import DecisionRecord, PredictorLoop
+from pam.predictor.window import TickInputs
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, decision_pb2, perception_pb2
 from pam_predictor_service.config import PredictorServiceConfig
@@ -43,8 +44,8 @@ class PredictorService:
 
     def _make_predictor(self):
         if self.config.backend == "vlm":
-            from pam.predictor.chat import VlmConfig
             from pam.predictor.vlm import VlmPredictor
+            from pam.vlm.chat import VlmConfig
 
             c = self.config
             return VlmPredictor(
@@ -101,7 +102,7 @@ class PredictorService:
                     if self.stop.is_set():
                         break
                     if status.phase.terminal:
-                        loop.task_finished(status.task_id)
+                        loop.task_finished(status.task_id, str(status.phase), status.reason)
             except Exception as exc:  # the executor is down: retry, the loop backs off meanwhile
                 log.warning("executor status stream: %s", exc)
             self.stop.wait(1.0)
@@ -109,15 +110,7 @@ class PredictorService:
     # --- bus -----------------------------------------------------------------------------
 
     def _on_event(self, msg: perception_pb2.SceneEvent) -> None:
-        self.inputs.add_event(
-            SceneEvent(
-                t=msg.time.t_s,
-                caption=msg.caption,
-                kind=msg.kind,
-                actor=msg.actor,
-                objects=tuple(msg.objects),
-            )
-        )
+        self.inputs.add_event(wire.event_from_pb(msg))
 
     def _publish(self, session, record: DecisionRecord) -> None:
         msg = decision_pb2.Decision(
@@ -148,7 +141,7 @@ class PredictorService:
                     session,
                     keys.SCENE_STATE.key(robot),
                     perception_pb2.SceneState,
-                    lambda m: self.inputs.set_state(state_from_pb(m)),
+                    lambda m: self.inputs.set_state(wire.state_from_pb(m)),
                 ),
                 subscribe(
                     session,

@@ -26,6 +26,7 @@ def _serve(args: argparse.Namespace) -> int:
             memory_token=args.memory_token,
             max_days=args.max_days,
             zenoh=zenoh_config_from_args(args),
+            days_from=args.days_from,
         )
     except ValueError as exc:
         raise CliError(f"serve reflector: {exc}", EXIT_USAGE) from None
@@ -46,7 +47,9 @@ def register(services: argparse._SubParsersAction) -> None:
         help="rewrites the memory at the end of each day",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.fill(
-            "Wait for pam/<robot>/day/end; reflect on that day's recording folder (with the day's "
+            "Wait for a finished day (the camera's recording, pam/<robot>/camera/day_recorded; or "
+            "robot_sim's pam/<robot>/day/end with --days-from robot_sim); reflect on what was "
+            "perceived that day (with the day's "
             "dispatched decisions and the person's feedback) and write the new memory version "
             "through the memory service, author 'reflector'."
         ),
@@ -72,5 +75,12 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--vlm-model", default="Qwen/Qwen3.5-27B-FP8")
     p.add_argument("--vlm-api-key", default="")
     p.add_argument("--max-days", type=int, metavar="N", help="stop after reflecting N days (tests)")
+    p.add_argument(
+        "--days-from",
+        choices=("camera", "robot_sim"),
+        default="camera",
+        help="which finished days to reflect on: the camera's recordings (default) or "
+        "robot_sim's day folders (no frames: embedded backend only)",
+    )
     add_zenoh_arguments(p)
     p.set_defaults(func=_serve)

@@ -22,6 +22,11 @@ class ReflectorServiceConfig:
     memory_token: str | None = None  # bearer token when the memory service guards writes
     max_days: int | None = None  # stop after reflecting this many days (tests, demo)
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+    # Which finished days to reflect on: 'camera' (the camera's recordings, announced on
+    # pam/<robot>/camera/day_recorded: frames, events, scene states) or 'robot_sim' (its
+    # day folders, announced with DayEnd: no frames). Either way only the perceived part
+    # of the folder is read, never its truth/.
+    days_from: str = "camera"
 
     def __post_init__(self) -> None:
         if ":" not in self.memory_addr or not self.memory_addr.rsplit(":", 1)[1].isdigit():
@@ -30,5 +35,7 @@ class ReflectorServiceConfig:
             raise ValueError(f"kind must be 'fsm' or 'list', got {self.kind!r}")
         if self.backend not in ("embedded", "vlm"):
             raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.days_from not in ("camera", "robot_sim"):
+            raise ValueError(f"days_from must be 'camera' or 'robot_sim', got {self.days_from!r}")
         if self.max_days is not None and self.max_days < 1:
             raise ValueError(f"max_days must be at least 1, got {self.max_days}")

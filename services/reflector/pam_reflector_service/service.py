@@ -1,8 +1,10 @@
 """The reflector service: when a day ends, rewrite the memory from that day.
 
-It listens for ``DayEnd`` (robot_sim, or the camera once it has finalised its recording),
-collects the day's dispatched decisions from the predictor's stream, and then runs the
-same reflector the evaluation uses. The new memory is written as a new version with
+It listens for the camera's finished recordings (``camera/day_recorded``; or robot_sim's
+``DayEnd`` with ``--days-from robot_sim``), collects the day's dispatched decisions from the
+predictor's stream, and then runs the same reflector the evaluation uses on what was
+perceived that day (``Day.observation``: the recording's events, scene states and frames,
+and the robot's own dispatches; never a ground truth). The new memory is written as a new version with
 optimistic concurrency (a person's edit in between is not overwritten: the reflection is
 redone on top of it). A day whose reflection could not be written (the memory service
 down) stays queued and is retried, so no day is lost.
@@ -17,12 +19,12 @@ from pathlib import Path
 
 from pam.bus import keys
 from pam.bus.service import declare_health
+from pam.bus.service_keys import CAMERA_DAY_RECORDED
 from pam.bus.session import open_session, subscribe
+from pam.day import DayFormatError, load_day
 from pam.memory import diff
 from pam.memory.store import MemoryKey, NotFound, StoreError, VersionConflict
-from pam.reflector.reflection import DayMaterial
-from pam.reflector.summary import day_summary
-from pam.sim.dataset import DayFormatError, load_day
+from pam.perception import RobotOutcome
 from pam.sim.routine import load_routine
 from pam.v1 import decision_pb2
 from pam_reflector_service.config import ReflectorServiceConfig
@@ -44,8 +46,8 @@ class ReflectorService:
     def _make_reflector(self):
         c = self.config
         if c.backend == "vlm":
-            from pam.predictor.chat import VlmConfig
             from pam.reflector.vlm import VlmReflector
+            from pam.vlm.chat import VlmConfig
 
             cfg = VlmConfig.for_reflector(
                 base_url=c.vlm_url, model=c.vlm_model, api_key=c.vlm_api_key
@@ -75,15 +77,12 @@ class ReflectorService:
             return True
         with self._lock:
             decisions = self._decisions.pop(end.time.day, [])
-        frames = [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
-        material = DayMaterial(
-            day=max(1, end.time.day),
-            frames=frames,
-            summary=day_summary(day.actions, decisions, self.catalog),
-            feedback=end.feedback,
-            day_dir=day.path,
-            decisions=decisions,
+        robot = tuple(
+            RobotOutcome(t, k, self.catalog[k].action, "accepted")
+            for t, k in sorted(decisions)
+            if 0 <= k < len(self.catalog)
         )
+        material = day.observation(feedback=end.feedback, robot=robot or None)
         store = RemoteMemoryStore(c.memory_addr, token=c.memory_token, timeout=10.0)
         try:
             for _ in range(3):  # a concurrent write by a person: reflect again on top of it
@@ -129,6 +128,11 @@ class ReflectorService:
         finally:
             store.close()
 
+    def _days_key(self) -> str:
+        if self.config.days_from == "camera":
+            return CAMERA_DAY_RECORDED.key(self.config.robot)
+        return keys.DAY_END.key(self.config.robot)
+
     def run(self) -> int:
         c = self.config
         with open_session(c.zenoh) as session:
@@ -136,7 +140,7 @@ class ReflectorService:
                 subscribe(
                     session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
                 ),
-                subscribe(session, keys.DAY_END.key(c.robot), decision_pb2.DayEnd, self.days.put),
+                subscribe(session, self._days_key(), decision_pb2.DayEnd, self.days.put),
             ]
             token = declare_health(session, c.robot, "reflector")
             print(

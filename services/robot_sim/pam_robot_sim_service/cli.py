@@ -29,6 +29,9 @@ def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
         hold=args.hold,
         robot=args.robot,
         zenoh=zenoh_config_from_args(args),
+        perception=args.perception,
+        captions=args.captions,
+        caption_only=args.caption_only,
     )
 
 
@@ -77,6 +80,24 @@ def register(services: argparse._SubParsersAction) -> None:
         help="simulated seconds per wall second; 0 or 'max' = as fast as possible",
     )
     p.add_argument("--render", metavar="WxH", help="publish renders of this size per view")
+    p.add_argument(
+        "--perception",
+        choices=("realistic", "perfect"),
+        default="realistic",
+        help="what the bus gets: a realistic perception module's noisy reports (default) "
+        "or the simulator's truth without noise",
+    )
+    p.add_argument(
+        "--captions",
+        default="default",
+        metavar="NAME|FILE",
+        help="caption bank the events are worded from (default: the shipped one)",
+    )
+    p.add_argument(
+        "--caption-only",
+        action="store_true",
+        help="events carry only their caption (no kind, actor or objects)",
+    )
     p.add_argument(
         "--render-fps", type=float, default=10.0, metavar="F", help="raw views per sim s"
     )

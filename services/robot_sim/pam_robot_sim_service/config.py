@@ -51,13 +51,22 @@ class RobotSimConfig:
     jpeg_quality: int = 85
     # Stop after this many ticks in all (a step limit for CI); None = play the days out.
     max_steps: int | None = None
-    # Write each played day's ground truth (a pam.day/v1 folder without frames) here.
+    # Write each played day here (a pam.day/v2 folder without frames: what was perceived,
+    # and the truth under truth/ for scoring).
     out: Path | None = None
     # After the last day: keep the process (and its liveliness token) until SIGTERM,
     # so a supervisor does not restart it; False: exit.
     hold: bool = False
     robot: str = "desk"
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+    # What the bus gets is what a perception module would report: 'realistic' (the
+    # evaluation's noise: missed, late and invented events, a tracker's late changes and
+    # glitches) or 'perfect'. The truth goes only to the ground-truth folder (``out``).
+    perception: str = "realistic"
+    # The caption bank the events are worded from (a shipped name or a file), and whether
+    # events carry their structured fields (False: text only, as a plain captioner).
+    captions: str = "default"
+    caption_only: bool = False
 
     def __post_init__(self) -> None:
         if self.day < 1:
@@ -78,5 +87,11 @@ class RobotSimConfig:
             raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
         if self.out is not None:
             object.__setattr__(self, "out", Path(self.out))
+        from pam.sim.perception import PERCEPTION_PRESETS
+
+        if self.perception not in PERCEPTION_PRESETS:
+            raise ValueError(
+                f"perception must be one of {sorted(PERCEPTION_PRESETS)}, got {self.perception!r}"
+            )
         if not self.robot or "/" in self.robot or "*" in self.robot:
             raise ValueError(f"robot must be a plain name (no '/' or '*'), got {self.robot!r}")

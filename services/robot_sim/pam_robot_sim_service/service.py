@@ -1,7 +1,8 @@
 """``RobotSimService``: plays DeskSim days in simulated time and publishes them on Zenoh.
 
-Per tick (1 / tick_hz simulated seconds): the perceived scene events, the scene state and
-the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
+What goes on the bus is what a camera-based perception module would publish: per tick
+(1 / tick_hz simulated seconds) the perceived scene events and the tracker's scene state
+(both with the configured perception noise), and the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
 the ClockTick (robot_sim owns time for simulated days); at the end of each day a DayEnd.
 Pick-and-place requests (``service_keys.SIM_PICK_PLACE``) and event-history queries
 (``service_keys.SIM_EVENTS``) are queued by the Zenoh callback
@@ -14,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import queue
-import shutil
 import threading
 import time
 from pathlib import Path
@@ -27,9 +27,11 @@ from pam.bus import keys
 from pam.bus.service import declare_health
 from pam.bus.service_keys import SIM_EVENTS, SIM_PICK_PLACE
 from pam.bus.session import open_session, publish
+from pam.day import DayWriter
+from pam.perception import wire as perception_wire
 from pam.sim.desk import DayResult, DeskSim
-from pam.sim.events import PerceptionNoise
 from pam.sim.generate import write_logs
+from pam.sim.perception import PERCEPTION_PRESETS, Perception
 from pam.sim.routine import Routine, load_routine
 from pam.v1 import common_pb2, decision_pb2
 from pam_robot_sim_service import wire
@@ -51,6 +53,11 @@ class RobotSimService:
         self.config = config
         self.stop = stop or threading.Event()
         self.routine: Routine = load_routine(config.routine)
+        self.perception = Perception(
+            PERCEPTION_PRESETS[config.perception],
+            config.captions,
+            structured=not config.caption_only,
+        )
         self.steps = 0
         self._requests: queue.SimpleQueue[zenoh.Query] = queue.SimpleQueue()
         self._sim: DeskSim | None = None
@@ -99,7 +106,7 @@ class RobotSimService:
 
     def _play_day(self, day: int) -> None:
         cfg, routine = self.config, self.routine
-        sim = DeskSim(routine, cfg.variant, cfg.seed, day=day)
+        sim = DeskSim(routine, cfg.variant, cfg.seed, day=day, perception=self.perception)
         self._sim = sim
         scene = None
         if cfg.render is not None:
@@ -116,12 +123,13 @@ class RobotSimService:
             while not sim.done and not self.stop.is_set() and not self._out_of_steps():
                 t = sim.time
                 for event in sim.step():
-                    self._pub_events.put(wire.event_to_pb(event).SerializeToString())
-                if ticks % state_every == 0:
+                    msg = perception_wire.event_to_pb(event, day)
+                    self._pub_events.put(msg.SerializeToString())
+                if ticks % state_every == 0 and sim.last_seen is not None:
                     publish(
                         self.session,
                         keys.SCENE_STATE.key(cfg.robot),
-                        wire.state_to_pb(sim.states[-1]),
+                        perception_wire.state_to_pb(sim.last_seen, day),
                     )
                     publish(
                         self.session,
@@ -206,8 +214,10 @@ class RobotSimService:
             return
         key = SIM_EVENTS.key(self.config.robot)
         encoding = keys.encoding_of(keys.SCENE_EVENTS.message)
+        day = self._sim.day
         for event in list(self._sim.events):
-            query.reply(key, wire.event_to_pb(event).SerializeToString(), encoding=encoding)
+            msg = perception_wire.event_to_pb(event, day)
+            query.reply(key, msg.SerializeToString(), encoding=encoding)
 
     def _decide(self, body: bytes) -> dict:
         sim = self._sim
@@ -231,14 +241,9 @@ class RobotSimService:
     # -- the ground-truth day folder --------------------------------------------------
 
     def _write_day(self, sim: DeskSim, result: DayResult) -> Path:
-        """Write the day's ground truth (pam.day/v1 without frames) as ``out/day_NN``."""
-        out = self.config.out
-        assert out is not None
-        final, tmp = out / f"day_{result.day:02d}", out / f".day_{result.day:02d}.partial"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
-        write_logs(tmp, self.routine, sim, result, self.config.seed, PerceptionNoise())
-        if final.exists():
-            shutil.rmtree(final)
-        tmp.rename(final)
-        return final.resolve()
+        """Write the day (pam.day/v2 without frames, truth/ included) as ``out/day_NN``."""
+        assert self.config.out is not None
+        writer = DayWriter(self.config.out, result.day)
+        with writer as tmp:
+            write_logs(tmp, self.routine, sim, result, self.config.seed)
+        return writer.final.resolve()

@@ -1,60 +1,17 @@
-"""Simulator values -> pam.v1 messages (SceneEvent, SceneState, RobotState, Frame)."""
+"""Simulator values -> pam.v1 messages (RobotState, Frame); perception's are in
+``pam.perception.wire``."""
 
 from __future__ import annotations
-
-from typing import Any
 
 import cv2
 import numpy as np
 
-from pam.sim.events import SceneEvent
 from pam.sim.world import World
 from pam.v1 import common_pb2, perception_pb2, robot_pb2
-
-_PLACES = {
-    name.removeprefix("OBJECT_PLACE_").lower(): value
-    for name, value in perception_pb2.ObjectPlace.items()
-    if name != "OBJECT_PLACE_UNSPECIFIED"
-}
 
 
 def sim_time(day: int, t_s: float) -> common_pb2.SimTime:
     return common_pb2.SimTime(day=day, t_s=t_s)
-
-
-def event_to_pb(event: SceneEvent) -> perception_pb2.SceneEvent:
-    """One perceived simulator event as the wire message."""
-    return perception_pb2.SceneEvent(
-        time=sim_time(event.day, event.time),
-        caption=event.caption,
-        kind=event.kind,
-        actor=event.actor,
-        objects=list(event.objects),
-    )
-
-
-def state_to_pb(snapshot: dict[str, Any]) -> perception_pb2.SceneState:
-    """A ``World.snapshot`` record (state.jsonl) as the wire message."""
-    person = snapshot["person"]
-    objects = []
-    for o in snapshot["objects"]:
-        x, y, z = o["pose"]["position"]
-        objects.append(
-            perception_pb2.ObjectState(
-                name=o["name"],
-                place=_PLACES.get(o["place"], perception_pb2.OBJECT_PLACE_UNSPECIFIED),
-                pose=common_pb2.Pose(position=common_pb2.Vec3(x=x, y=y, z=z)),
-                touched_by_person=o["touched_by_person"],
-                state=o["state"],
-            )
-        )
-    return perception_pb2.SceneState(
-        time=sim_time(snapshot["time"]["day"], snapshot["time"]["t_s"]),
-        person=perception_pb2.PersonState(
-            posture=person["posture"], activity=person["activity"], holding=person["holding"]
-        ),
-        objects=objects,
-    )
 
 
 def arm_state_to_pb(world: World, day: int, holding: str | None) -> robot_pb2.RobotState:

@@ -32,9 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "predict",
         help="run the task predictor over every tick of a day folder",
-        description="Replay a day (pam.day/v1) tick by tick through System 2 and the hard safety "
-        "rules; write one JSON object per tick: t, task_index (-1 = NO_ACT), task, observation, "
-        "reasoning, error, dispatched, veto.",
+        description="Replay a day (pam.day/v2) tick by tick through System 2 and the hard safety "
+        "rules, from what was perceived only (a recorded day needs no truth/ folder); write one "
+        "JSON object per tick: t, task_index (-1 = NO_ACT), task, observation, reasoning, error, "
+        "dispatched, veto, fsm_state.",
         epilog="example: pam predict --day runs/a/days/scenario_a/seed_0/days/day_01 --memory examples/memories/fsm_day5.yaml --out ticks.jsonl",
     )
     p.add_argument("--day", type=Path, required=True, help="the day folder")
@@ -67,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_day(path: Path, frames: bool):
-    from pam.sim.dataset import DayFormatError, load_day
+    from pam.day import DayFormatError, load_day
 
     try:
         return load_day(path, check_frames=frames)
@@ -87,15 +88,15 @@ def _load_memory(path: Path | None):
 
 
 def _vlm_config(args, reflector: bool = False):
-    from pam.predictor.chat import VlmConfig
+    from pam.vlm.chat import VlmConfig
 
     kw = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
     return VlmConfig.for_reflector(**kw) if reflector else VlmConfig(**kw)
 
 
 def predict(args: argparse.Namespace) -> int:
-    from pam.eval.replay import DayReplay
-    from pam.predictor.safety import SafetyFilter
+    from pam.predictor.factory import make_predictor
+    from pam.predictor.replay import replay
 
     if args.memory and args.baseline:
         raise CliError("--memory and --baseline exclude each other (baselines have no memory)")
@@ -107,34 +108,22 @@ def predict(args: argparse.Namespace) -> int:
             f"{args.day}: has no frames; the {args.backend if args.backend == 'vlm' else 'event_driven'} predictor needs them"
         )
     catalog = day.catalog
-    if args.backend == "vlm":
-        from pam.predictor.vlm import VlmPredictor
-
-        base = VlmPredictor(catalog, None if args.baseline else memory, _vlm_config(args))
-    else:
-        from pam.predictor.embedded import EmbeddedPredictor
-
-        base = EmbeddedPredictor(catalog, None if args.baseline else memory)
-    if args.baseline == "event_driven":
-        from pam.predictor.event_driven import EventDrivenPredictor
-
-        predictor = EventDrivenPredictor(catalog, base)
-    elif args.baseline == "lit":
-        from pam.predictor.lit import LitPredictor
-
-        predictor = LitPredictor(catalog)
-    else:
-        predictor = base
-    safety = SafetyFilter(catalog)
-    n = errors = fired = 0
+    predictor = make_predictor(
+        catalog,
+        memory,
+        backend=args.backend,
+        baseline=args.baseline,
+        vlm=_vlm_config(args) if args.backend == "vlm" else None,
+    )
+    decisions = replay(predictor, day, frames=needs_frames)
+    errors = fired = 0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with args.out.open("w") as fh:
-        for tick in DayReplay(day, frames=needs_frames):
-            p = predictor.predict(tick.window)
-            d = safety.check(p, tick.facts)
+        for d in decisions:
+            p = d.prediction
             ok = 0 <= p.task_index < len(catalog)
             fh.write(json.dumps({
-                "t": tick.t,
+                "t": d.t,
                 "task_index": p.task_index,
                 "task": catalog[p.task_index].action if ok else None,
                 "observation": p.observation,
@@ -142,10 +131,11 @@ def predict(args: argparse.Namespace) -> int:
                 "error": p.error,
                 "dispatched": d.dispatch,
                 "veto": d.veto,
+                "fsm_state": d.fsm_state,
             }) + "\n")  # fmt: skip
-            n += 1
             errors += p.error is not None
             fired += d.dispatch
+    n = len(decisions)
     print(f"{n} ticks, {fired} dispatched, {errors} errors -> {args.out}")
     if args.backend == "vlm" and errors == n and n:
         print("pam: every tick failed; is the VLM server up?", file=sys.stderr)
@@ -155,8 +145,7 @@ def predict(args: argparse.Namespace) -> int:
 
 def reflect(args: argparse.Namespace) -> int:
     from pam.memory import diff, format_of, save
-    from pam.reflector.reflection import DayMaterial
-    from pam.reflector.summary import day_summary
+    from pam.reflector.factory import make_reflector
 
     try:
         format_of(args.out)
@@ -164,25 +153,15 @@ def reflect(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     day = _load_day(args.day, args.backend == "vlm")
     prior = _load_memory(args.memory)
-    frames = [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
-    material = DayMaterial(
-        day=int(day.meta.get("day", 1)),
-        frames=frames,
-        summary=day_summary(day.actions),
-        feedback=args.feedback,
-        day_dir=day.path,
+    if args.backend == "vlm" and not day.rendered:
+        raise CliError(f"{args.day}: has no frames; the vlm reflector watches the day's video")
+    reflector = make_reflector(
+        args.kind,
+        day.catalog,
+        backend=args.backend,
+        vlm=_vlm_config(args, reflector=True) if args.backend == "vlm" else None,
     )
-    if args.backend == "vlm":
-        if not frames:
-            raise CliError(f"{args.day}: has no frames; the vlm reflector watches the day's video")
-        from pam.reflector.vlm import VlmReflector
-
-        reflector = VlmReflector(args.kind, _vlm_config(args, reflector=True), catalog=day.catalog)
-    else:
-        from pam.reflector.embedded import EmbeddedReflector
-
-        reflector = EmbeddedReflector(args.kind, day.catalog)
-    result = reflector.reflect(material, prior)
+    result = reflector.reflect(day.observation(feedback=args.feedback), prior)
     if result.memory is None:
         raise CliError(f"reflection failed: {result.error}", EXIT_SERVER)
     if result.error:

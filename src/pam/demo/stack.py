@@ -18,11 +18,11 @@ from pathlib import Path
 
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
+from pam.day import load_day
 from pam.demo.processes import Proc, free_port, pam_cmd
 from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
 from pam.memory.catalog import NO_ACT
 from pam.memory.store import MemoryKey, NotFound
-from pam.sim.dataset import load_day
 from pam.v1 import decision_pb2
 
 
@@ -62,28 +62,19 @@ def score_day(day_dir: Path, decisions: dict[int, decision_pb2.Decision]) -> dic
     """Per-frame metrics of one closed-loop day: the system's output is the task it chose when
     the safety rules let it (what it dispatched or would have, had the arm been free)."""
     day = load_day(day_dir, check_frames=False)
-    index = {t.id: i for i, t in enumerate(day.catalog)}
-    truth = [NO_ACT if lab.label == "NO_ACT" else index[lab.label] for lab in day.labels]
+    truth = day.truth.label_indices(day.catalog)
     pred = []
     for i in range(len(truth)):
         d = decisions.get(round(i / day.fps))
         ok = d is not None and d.task_index != NO_ACT and (not d.veto or "running" in d.veto)
         pred.append(d.task_index if ok else NO_ACT)
     m = frame_metrics(truth, pred, len(day.catalog))
-    occ = [
-        Occurrence(
-            o.task_index,
-            o.appropriate_from,
-            o.person_done if o.person_done is not None else o.appropriate_until,
-        )
-        for o in day.occurrences
-    ]
+    occ = [Occurrence(o.task_index, o.appropriate_from, o.deadline) for o in day.truth.occurrences]
     fires = first_fires(occ, [(i / day.fps, p) for i, p in enumerate(pred)])
-    robot = [a for a in day.actions if a.actor == "robot" and a.result == "done"]
+    actions = day.truth.actions
+    robot = [a for a in actions if a.actor == "robot" and a.result == "done"]
     undone = [
-        a
-        for a in day.actions
-        if a.actor == "person" and a.reaction and a.kind not in ("skip", "wait")
+        a for a in actions if a.actor == "person" and a.reaction and a.kind not in ("skip", "wait")
     ]
     return {
         "precision": m.precision,

@@ -74,6 +74,30 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--spurious", type=float, default=None, help="spurious events per minute (default 0.5)"
     )
     p.add_argument(
+        "--state-late",
+        type=float,
+        default=None,
+        help="probability the tracker sees a change of place, contact or posture late (default 0.3)",
+    )
+    p.add_argument(
+        "--glitches",
+        type=float,
+        default=None,
+        help="transient tracker errors per minute (default 1.0)",
+    )
+    p.add_argument(
+        "--captions",
+        default="default",
+        help="caption bank the simulated perception words events with: a shipped name "
+        "(default) or a pam.captions/v1 file (generated days only)",
+    )
+    p.add_argument(
+        "--caption-only",
+        action="store_true",
+        help="events as a plain captioner reports them: text only, no kind, actor or objects "
+        "(generated days only)",
+    )
+    p.add_argument(
         "--render",
         default=None,
         help="frame size WxH for generated days (default 96x72 when a condition needs frames)",
@@ -102,10 +126,13 @@ def _render(args, needs_frames: bool):
 
 
 def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from pam.day import DayFormatError
     from pam.eval.conditions import MAIN, parse_conditions, transfer_conditions
     from pam.eval.datasets import EVAL_NOISE, folder_chain, generated_chain
-    from pam.sim.dataset import DayFormatError
-    from pam.sim.events import PerceptionNoise
+    from pam.sim.captions import CaptionBankError
+    from pam.sim.perception import Perception
     from pam.sim.routine import RoutineError, load_routine
 
     if args.days < 1 or args.seeds < 1:
@@ -117,12 +144,20 @@ def run(args: argparse.Namespace) -> int:
     backend = args.backend or ("vlm" if args.vlm_url else "embedded")
     if backend == "vlm" and not args.vlm_url:
         raise CliError("--backend vlm needs --vlm-url")
-    noise = PerceptionNoise(
-        miss=EVAL_NOISE.miss if args.miss is None else args.miss,
-        late=EVAL_NOISE.late if args.late is None else args.late,
-        late_max_s=EVAL_NOISE.late_max_s,
-        spurious_per_min=EVAL_NOISE.spurious_per_min if args.spurious is None else args.spurious,
-    )
+    given = {
+        "miss": args.miss,
+        "late": args.late,
+        "spurious_per_min": args.spurious,
+        "state_late": args.state_late,
+        "glitch_per_min": args.glitches,
+    }
+    try:
+        noise = replace(EVAL_NOISE, **{k: v for k, v in given.items() if v is not None})
+        perception = Perception(noise, args.captions, structured=not args.caption_only)
+    except CaptionBankError as exc:
+        raise CliError(f"--captions: {exc}") from None
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     needs_frames = backend == "vlm" or "event_driven" in names
     render = _render(args, needs_frames)
     try:
@@ -131,6 +166,12 @@ def run(args: argparse.Namespace) -> int:
     except (RoutineError, FileNotFoundError, KeyError) as exc:
         raise CliError(str(exc)) from None
 
+    recorded = None
+    if routine is None:  # read and check every day before anything is written
+        try:
+            recorded = folder_chain(args.days_dir, args.days)
+        except (DayFormatError, FileNotFoundError) as exc:
+            raise CliError(f"--days-dir: {exc}") from None
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     store = _store(args, out)
@@ -139,12 +180,9 @@ def run(args: argparse.Namespace) -> int:
 
     def chains_for(r, seed: int):
         if r is None:
-            try:
-                return folder_chain(args.days_dir, args.days)
-            except (DayFormatError, FileNotFoundError) as exc:
-                raise CliError(f"--days-dir: {exc}") from None
+            return recorded
         return generated_chain(
-            r, args.days, seed, out / "days" / r.name, noise=noise, render=render
+            r, args.days, seed, out / "days" / r.name, perception=perception, render=render
         )
 
     n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
@@ -199,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         store.close()
-    return _write(out, args, backend, noise, render, time.perf_counter() - start)
+    return _write(out, args, backend, perception, render, time.perf_counter() - start)
 
 
 def _store(args, out: Path):
@@ -213,37 +251,27 @@ def _store(args, out: Path):
 
 
 def _backends(args, backend: str):
+    """The predictor and reflector factories the evaluation calls, for one backend."""
+    from pam.eval.runner import default_predictor
+    from pam.predictor.factory import make_predictor
+    from pam.reflector.factory import make_reflector
+    from pam.vlm.chat import VlmConfig
+
     if backend == "embedded":
-        from pam.eval.runner import default_predictor
         from pam.predictor.matcher import Embedder
-        from pam.reflector.embedded import EmbeddedReflector
 
         embedder = Embedder()
-        return default_predictor(embedder), lambda kind, cat: EmbeddedReflector(
+        return default_predictor(embedder), lambda kind, cat: make_reflector(
             kind, cat, embedder=embedder
         )
-    from pam.predictor.chat import VlmConfig
-    from pam.predictor.embedded import EmbeddedPredictor  # noqa: F401  (the event-driven inner needs frames)
-    from pam.predictor.vlm import VlmPredictor
-    from pam.reflector.vlm import VlmReflector
-
-    cfg = VlmConfig(base_url=args.vlm_url, model=args.vlm_model, api_key=args.vlm_api_key)
+    kw = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
+    cfg, rcfg = VlmConfig(**kw), VlmConfig.for_reflector(**kw)
 
     def predictor(cond, catalog, memory):
-        if cond.predictor == "event_driven":
-            from pam.predictor.event_driven import EventDrivenPredictor
+        baseline = None if cond.predictor == "memory" else cond.predictor
+        return make_predictor(catalog, memory, backend="vlm", baseline=baseline, vlm=cfg)
 
-            return EventDrivenPredictor(catalog, VlmPredictor(catalog, None, cfg))
-        if cond.predictor == "lit":
-            from pam.predictor.lit import LitPredictor
-
-            return LitPredictor(catalog)
-        return VlmPredictor(catalog, memory, cfg)
-
-    rcfg = VlmConfig.for_reflector(
-        base_url=args.vlm_url, model=args.vlm_model, api_key=args.vlm_api_key
-    )
-    return predictor, lambda kind, cat: VlmReflector(kind, rcfg, catalog=cat)
+    return predictor, lambda kind, cat: make_reflector(kind, cat, backend="vlm", vlm=rcfg)
 
 
 class _NoBar:
@@ -260,7 +288,7 @@ def _progress(total: int, quiet: bool):
     return tqdm(total=total, unit="day", file=sys.stderr, dynamic_ncols=True)
 
 
-def _write(out: Path, args, backend: str, noise, render, wall_s: float) -> int:
+def _write(out: Path, args, backend: str, perception, render, wall_s: float) -> int:
     from pam.eval.aggregate import metrics_document
 
     records = [
@@ -277,12 +305,9 @@ def _write(out: Path, args, backend: str, noise, render, wall_s: float) -> int:
         "transfer_from": args.transfer_from,
         "backend": backend,
         "vlm_model": args.vlm_model if backend == "vlm" else None,
-        "noise": {
-            "miss": noise.miss,
-            "late": noise.late,
-            "late_max_s": noise.late_max_s,
-            "spurious_per_min": noise.spurious_per_min,
-        },
+        "noise": perception.noise.to_json(),
+        "captions": perception.to_json()["captions"],
+        "caption_only": not perception.structured,
         "render": None if render is None else f"{render.width}x{render.height}",
         "wall_s": round(wall_s, 2),
     }

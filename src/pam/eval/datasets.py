@@ -12,15 +12,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from pam.sim.dataset import Day, DayFormatError, load_day
-from pam.sim.events import PerceptionNoise
+from pam.day import Day, DayFormatError, load_day
 from pam.sim.generate import RenderConfig, generate_day
+from pam.sim.perception import REALISTIC_NOISE, Perception
 from pam.sim.routine import Routine, load_routine
 
-# The evaluation's perception model: a detector that misses one event in ten, reports one
-# in five up to 3 s late and invents one every two minutes. Fixed before any result was
-# seen; change it with `pam eval --miss/--late/--spurious`, never per finding.
-EVAL_NOISE = PerceptionNoise(miss=0.1, late=0.2, late_max_s=3.0, spurious_per_min=0.5)
+# The evaluation's perception model (pam.sim.perception.REALISTIC_NOISE): fixed before any
+# result was seen; change it with `pam eval --miss/--late/--spurious/--state-late/--glitches`,
+# never per finding.
+EVAL_NOISE = REALISTIC_NOISE
+EVAL_PERCEPTION = Perception(EVAL_NOISE)
 TRAINING_SEED_OFFSET = 1000
 
 
@@ -37,7 +38,7 @@ def generated_chain(
     seed: int,
     root: Path,
     *,
-    noise: PerceptionNoise = EVAL_NOISE,
+    perception: Perception = EVAL_PERCEPTION,
     render: RenderConfig | None = None,
     variants: list[str] | None = None,
 ) -> DayChain:
@@ -51,14 +52,18 @@ def generated_chain(
         if path.exists():
             try:
                 loaded = load_day(path, check_frames=render is not None)
-                if loaded.rendered or render is None:
+                if (loaded.rendered or render is None) and loaded.meta.get(
+                    "perception"
+                ) == perception.to_json():
                     return loaded
             except DayFormatError:
-                pass  # an older or broken folder: write it again
+                pass  # an older or broken folder, or other perception: write it again
             import shutil
 
             shutil.rmtree(path)
-        generate_day(routine, d, day_seed, folder, render=render, noise=noise, variant=variant)
+        generate_day(
+            routine, d, day_seed, folder, render=render, perception=perception, variant=variant
+        )
         return load_day(path, check_frames=render is not None)
 
     names = [
@@ -71,7 +76,10 @@ def generated_chain(
 
 
 def folder_chain(root: Path, n_days: int | None = None) -> DayChain:
-    """Recorded days: ``root/day_NN`` (and ``root/day_00`` for training, if present)."""
+    """Recorded days: ``root/day_NN`` (and ``root/day_00`` for training, if present).
+
+    Every evaluation day must have its truth (labels, task occurrences) to be scored; it is
+    checked here, before anything runs. The training day needs only its perceived part."""
     root = Path(root)
     folders = sorted(p for p in root.iterdir() if p.is_dir() and p.name.startswith("day_"))
     if not folders:
@@ -82,6 +90,8 @@ def folder_chain(root: Path, n_days: int | None = None) -> DayChain:
     days = tuple(load_day(p, check_frames=False) for p in folders[: n_days or len(folders)])
     if not days:
         raise DayFormatError(root, "only a training day (day_00), no evaluation days")
+    for d in days:
+        _ = d.truth  # raises DayFormatError naming the file when it is missing or broken
     if training is None:
         return DayChain(training=days[0], days=days, training_is_day1=True)
     return DayChain(training=training, days=days)

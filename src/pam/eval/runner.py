@@ -18,20 +18,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pam.day import Day
 from pam.eval.conditions import Condition
 from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
-from pam.eval.replay import DayReplay
 from pam.memory import codec, diff
-from pam.memory.catalog import NO_ACT, TaskCatalog
+from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
 from pam.memory.store import MemoryKey, MemoryStore, NotFound
-from pam.predictor.embedded import EmbeddedPredictor
-from pam.predictor.matcher import Embedder, TriggerMatcher
+from pam.perception import RobotOutcome
+from pam.predictor.factory import make_predictor
 from pam.predictor.prediction import TaskPredictor
-from pam.predictor.safety import SafetyFilter
-from pam.reflector.reflection import DayMaterial, Reflector
-from pam.reflector.summary import day_summary
-from pam.sim.dataset import Day
+from pam.predictor.replay import replay
+from pam.reflector.reflection import Reflector
 
 PredictorFactory = Callable[[Condition, TaskCatalog, Memory | None], TaskPredictor]
 ReflectorFactory = Callable[[str, TaskCatalog], Reflector]
@@ -39,9 +37,8 @@ ReflectorFactory = Callable[[str, TaskCatalog], Reflector]
 
 @dataclass(frozen=True)
 class DayRun:
-    """One day of one condition: per-frame truth and output, and what it cost."""
+    """One day of one condition: per-frame output, and what it cost."""
 
-    truth: list[int]
     pred: list[int]  # after the safety rules (what the robot would do)
     raw: list[int]  # what the predictor said
     times: list[float]
@@ -49,40 +46,39 @@ class DayRun:
     wall_s: float
     calls: int
 
+    def dispatches(self, day: Day) -> tuple[RobotOutcome, ...]:
+        """What the robot would have dispatched (the day is replayed: nothing moved)."""
+        return tuple(
+            RobotOutcome(t, k, day.catalog[k].action, "dispatched")
+            for t, k in zip(self.times, self.pred, strict=True)
+            if k >= 0
+        )
 
-def replay_day(
-    predictor: TaskPredictor, day: Day, *, frames: bool = False, replay: DayReplay | None = None
-) -> DayRun:
-    """Every tick of the day through ``predictor`` and the safety rules (``replay``: the
-    day already indexed, when several conditions replay the same day)."""
-    safety = SafetyFilter(day.catalog)
-    replay = replay or DayReplay(day, frames=frames)
-    predictor.reset()
-    truth, pred, raw, times = [], [], [], []
-    errors = 0
+
+def replay_day(predictor: TaskPredictor, day: Day, *, frames: bool = False) -> DayRun:
+    """Every tick of the day through ``predictor`` and the safety rules (perceived inputs only)."""
     start = time.perf_counter()
-    for tick in replay:
-        p = predictor.predict(tick.window)
-        decision = safety.check(p, tick.facts)
-        truth.append(tick.truth)
-        raw.append(p.task_index)
-        pred.append(p.task_index if decision.dispatch else NO_ACT)
-        times.append(tick.t)
-        errors += p.error is not None
-    return DayRun(truth, pred, raw, times, errors, time.perf_counter() - start, len(times))
+    decisions = replay(predictor, day, frames=frames)
+    return DayRun(
+        pred=[d.task_index for d in decisions],
+        raw=[d.prediction.task_index for d in decisions],
+        times=[d.t for d in decisions],
+        errors=sum(d.prediction.error is not None for d in decisions),
+        wall_s=time.perf_counter() - start,
+        calls=len(decisions),
+    )
 
 
 def score(day: Day, run: DayRun) -> dict[str, Any]:
-    """The record fields of metrics.json for one day (names are a stable contract)."""
+    """The record fields of metrics.json for one day (names are a stable contract).
+
+    The only place the evaluation reads the day's truth (labels and task occurrences)."""
     n = len(day.catalog)
-    m = frame_metrics(run.truth, run.pred, n)
+    truth = day.truth.label_indices(day.catalog)
+    m = frame_metrics(truth, run.pred, n)
     occ = [
-        Occurrence(
-            task=o.task_index,
-            start_s=o.appropriate_from,
-            end_s=o.person_done if o.person_done is not None else o.appropriate_until,
-        )
-        for o in day.occurrences
+        Occurrence(task=o.task_index, start_s=o.appropriate_from, end_s=o.deadline)
+        for o in day.truth.occurrences
     ]
     fires = first_fires(occ, list(zip(run.times, run.pred, strict=True)))
     per_class = {day.catalog.label_of(c): s.to_dict() for c, s in m.classes.items()}
@@ -105,32 +101,18 @@ def score(day: Day, run: DayRun) -> dict[str, Any]:
             for f in fires
         ],
         "per_class": per_class,
-        "n_frames": len(run.truth),
+        "n_frames": len(truth),
     }
 
 
-def default_predictor(embedder: Embedder) -> PredictorFactory:
+def default_predictor(embedder: Any = None) -> PredictorFactory:
     """The embedded backend, with every baseline; one embedder shared by all of them."""
 
     def make(cond: Condition, catalog: TaskCatalog, memory: Memory | None) -> TaskPredictor:
-        if cond.predictor == "event_driven":
-            from pam.predictor.event_driven import EventDrivenPredictor
-
-            return EventDrivenPredictor(
-                catalog, EmbeddedPredictor(catalog, None, matcher=TriggerMatcher(embedder=embedder))
-            )
-        if cond.predictor == "lit":
-            from pam.predictor.lit import LitPredictor
-
-            return LitPredictor(catalog)
-        return EmbeddedPredictor(catalog, memory, matcher=TriggerMatcher(embedder=embedder))
+        baseline = None if cond.predictor == "memory" else cond.predictor
+        return make_predictor(catalog, memory, baseline=baseline, embedder=embedder)
 
     return make
-
-
-def _frames(day: Day) -> list[Path]:
-    """The day's frame files (the back-camera pair), for reflectors that look at video."""
-    return [day.frame_path(i) for i in range(day.n_frames)] if day.rendered else []
 
 
 def _tokens(predictor: TaskPredictor) -> dict[str, int | None]:
@@ -181,15 +163,6 @@ class Evaluation:
         self.progress = progress or (lambda n: None)
         self.records_path = self.out / "records.jsonl"
         self.done = self._load_done()
-        # Reading and validating a day's state.jsonl is the slow part of a replay: index each
-        # day once and share it between the conditions that replay it.
-        self._replays: dict[tuple[Path, bool], DayReplay] = {}
-
-    def _replay(self, day: Day, frames: bool) -> DayReplay:
-        key = (day.path, frames)
-        if key not in self._replays:
-            self._replays[key] = DayReplay(day, frames=frames)
-        return self._replays[key]
 
     def _load_done(self) -> dict[tuple[str, str, int, int], dict[str, Any]]:
         done = {}
@@ -249,12 +222,7 @@ class Evaluation:
             if cond.start is not None:
                 memory = cond.start
             elif cond.build and training is not None and reflector is not None:
-                r = reflector.reflect(
-                    DayMaterial(
-                        day=1, day_dir=training.path, summary=day_summary(training.actions)
-                    ),
-                    None,
-                )
+                r = reflector.reflect(training.observation(), None)
                 memory, build_calls = r.memory, r.calls
             if memory is not None:
                 self._save(key, memory, 1)
@@ -271,7 +239,7 @@ class Evaluation:
                 self.progress(1)
                 continue
             predictor = self.make_predictor(cond, catalog, memory)
-            run = replay_day(predictor, day, frames=frames, replay=self._replay(day, frames))
+            run = replay_day(predictor, day, frames=frames)
             rec = {
                 "experiment": self.experiment,
                 "scenario": scenario,
@@ -279,7 +247,7 @@ class Evaluation:
                 "label": cond.label,
                 "day": d,
                 "seed": seed,
-                "variant": day.meta.get("variant"),
+                "variant": day.truth.annotation.get("variant"),
                 **score(day, run),
                 "model_calls": run.calls + (build_calls if d == 1 else 0),
                 **_tokens(predictor),
@@ -291,18 +259,9 @@ class Evaluation:
             }
             reflect_s = 0.0
             if reflector is not None and cond.evolving:
-                decisions = [
-                    (t, k) for t, k in zip(run.times, run.pred, strict=True) if k != NO_ACT
-                ]
-                material = DayMaterial(
-                    day=d,
-                    day_dir=day.path,
-                    frames=_frames(day),
-                    decisions=decisions,
-                    summary=day_summary(day.actions, decisions, catalog, replayed=True),
-                )
+                seen = day.observation(robot=run.dispatches(day), replayed=True)
                 t0 = time.perf_counter()
-                r = reflector.reflect(material, memory)
+                r = reflector.reflect(seen, memory)
                 reflect_s = time.perf_counter() - t0
                 rec["model_calls"] += r.calls
                 rec["reflection_error"] = r.error

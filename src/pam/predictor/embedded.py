@@ -1,6 +1,7 @@
-"""The ``embedded`` backend of System 2: scene-event captions and sentence embeddings, no model server.
+"""The ``embedded`` backend of System 2: perceived scene events and sentence embeddings, no model server.
 
-It reads the captions of the same window a VLM would see as frames and follows the same
+It reads the events perceived in the same window a VLM would see as frames (their
+captions, and their structured fields where perception gives them) and follows the same
 memory semantics as the prompts:
 
 - FSM memory: it tracks the phase through the transitions (an event matching a
@@ -22,30 +23,32 @@ from dataclasses import dataclass
 
 from pam.memory.catalog import NO_ACT, TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory, Rule
+from pam.perception import Observation, SceneEvent
+from pam.predictor.cues import Vocabulary
 from pam.predictor.matcher import DEFAULT_THRESHOLD, TriggerMatcher
-from pam.predictor.prediction import Prediction, SceneEvent, Window
+from pam.predictor.prediction import Prediction
+from pam.predictor.window import WINDOW_S
 
 # Near-verbatim: the upper part of the measured paraphrase scores (0.48-0.97, see
 # pam.predictor.matcher); used where the prompts say "only if clearly appropriate".
 STRONG_THRESHOLD = 0.8
-WINDOW_S = 9.0  # frames t-8 .. t cover nine seconds of the 1 fps stream
 
 
 def generic_memory(catalog: TaskCatalog) -> ListMemory:
     """Common sense with no knowledge of this user: put away what the person is done with.
 
-    Built from the catalogue alone (no routine, no labels): every task that stores or
-    discards an object gets cues of the person finishing with that object. Tasks that
-    bring something to the person get none, as nothing in a generic scene says what this
-    person wants next.
+    Built from the catalogue alone (no routine, no labels), in this module's own words:
+    every task that stores or discards an object gets cues of the person being finished
+    with that object. Tasks that bring something to the person get none, as nothing in a
+    generic scene says what this person wants next.
     """
     rules = []
     for task in catalog:
         obj = task.parsed.object_key
         if task.location == "in the designated storage area":
-            cues = (f"Person is done with the {obj}", f"Person sets the {obj} aside")
+            cues = (f"The person has no more use for the {obj}", f"The {obj} is left unused")
         elif task.location == "in the trash can":
-            cues = (f"Person finishes using the {obj}", f"Person discards the {obj} on the desk")
+            cues = (f"The person has used up the {obj}", f"The used {obj} is left lying there")
         else:
             continue
         rules.append(Rule(trigger=" or ".join(cues), action=task.action))
@@ -81,6 +84,9 @@ class EmbeddedPredictor:
         self.catalog = catalog
         self.config = config or EmbeddedConfig()
         self._matcher = matcher or TriggerMatcher()
+        # The objects the guard can name: the catalogue's, then whatever perception reports.
+        self.vocab = Vocabulary(catalog)
+        self._matcher.vocab = self.vocab
         self._lock = threading.Lock()
         self._memory: Memory | None = None
         self._state: str | None = None
@@ -110,7 +116,7 @@ class EmbeddedPredictor:
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
 
-    def predict(self, window: Window) -> Prediction:
+    def predict(self, window: Observation) -> Prediction:
         with self._lock:
             self.calls += 1
             recent = [
@@ -118,6 +124,9 @@ class EmbeddedPredictor:
                 for e in window.events
                 if e.t > window.t - self.config.window_s and e.t <= window.t
             ]
+            self.vocab.add(o for e in recent for o in e.objects)
+            if window.state is not None:
+                self.vocab.add(o.name for o in window.state.objects)
             if isinstance(self._memory, FsmMemory):
                 self._follow_transitions([e for e in recent if e.t > self._last_t])
             self._last_t = max(self._last_t, window.t)
@@ -130,7 +139,7 @@ class EmbeddedPredictor:
         assert isinstance(self._memory, FsmMemory)
         cfg = self.config
         for event in sorted(new_events, key=lambda e: e.t):
-            matches = self._matcher.match_transitions([event.caption])
+            matches = self._matcher.match_transitions([event])
             here: list[tuple[float, str]] = []
             elsewhere: list[tuple[float, str]] = []
             for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True):
@@ -147,13 +156,12 @@ class EmbeddedPredictor:
 
     def _decide(self, recent: list[SceneEvent]) -> Prediction:
         cfg = self.config
-        captions = [e.caption for e in recent]
-        observation = captions[-1] if captions else "Nothing new happened in the last seconds."
-        if not captions:
+        observation = recent[-1].caption if recent else "Nothing new happened in the last seconds."
+        if not recent:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
-        best: tuple[float, int, str] | None = None
+        found: dict[int, tuple[float, str]] = {}  # task -> its best score and why
         for (state, _, rule), m in zip(
-            self._matcher.rules, self._matcher.match_rules(captions), strict=True
+            self._matcher.rules, self._matcher.match_rules(recent), strict=True
         ):
             if self._memory is None:
                 need, where = cfg.strong_threshold, "common sense"
@@ -170,13 +178,26 @@ class EmbeddedPredictor:
             index = self.catalog.index_of(rule.action)
             if index is None:
                 continue
-            if best is None or m.score > best[0]:
+            if index not in found or m.score > found[index][0]:
                 reason = f"{where}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
-                best = (m.score, index, reason)
-        if best is None:
+                found[index] = (m.score, reason)
+        if not found:
             where = f" in phase {self._state}" if self._state else ""
             return Prediction.no_act(observation=observation, reasoning=f"no rule fires{where}")
-        return Prediction(observation=observation, reasoning=best[2], task_index=best[1])
+        ranked = sorted(found, key=lambda k: -found[k][0])
+        return Prediction(
+            observation=observation,
+            reasoning=found[ranked[0]][1],
+            task_index=ranked[0],
+            alternatives=tuple(ranked[1:]),
+        )
 
 
-__all__ = ["NO_ACT", "STRONG_THRESHOLD", "EmbeddedConfig", "EmbeddedPredictor", "generic_memory"]
+__all__ = [
+    "NO_ACT",
+    "STRONG_THRESHOLD",
+    "WINDOW_S",
+    "EmbeddedConfig",
+    "EmbeddedPredictor",
+    "generic_memory",
+]

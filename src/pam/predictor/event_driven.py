@@ -25,8 +25,8 @@ Measured (Scenario A, day 1, seed 7, 96x72 views: the pair is 192x72, scored at 
 a static pair scores 0.0026 px (Farneback's floor on identical renders; 0 % of pixels move
 more than 1 px); 87 % of stride-2 pairs score exactly that, so median = 0.0026 and
 MAD = 0, and the rule gives threshold = 4 x 0.0026 = 0.0104 px. Pairs with motion score
-0.014 to 0.97 px (taking the wipe 0.017, setting the bowl aside 0.026, pouring 0.14, opening
-the laptop 0.22). The simulator's renders are noise-free; on a real camera the MAD term
+0.014 to 0.97 px (picking up a small flat object 0.017, sliding a dish aside 0.026,
+pouring 0.14, opening a lid 0.22). The simulator's renders are noise-free; on a real camera the MAD term
 carries the sensor noise.
 """
 
@@ -42,7 +42,8 @@ import numpy as np
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
-from pam.predictor.prediction import Prediction, TaskPredictor, Window
+from pam.perception import Observation
+from pam.predictor.prediction import Prediction, TaskPredictor
 
 MAD_TO_SIGMA = 1.4826  # MAD of a normal distribution times this is its standard deviation
 
@@ -155,7 +156,7 @@ class EventDrivenPredictor:
             self.threshold = self.config.threshold or self.config.warmup_threshold
         self.inner.reset()
 
-    def predict(self, window: Window) -> Prediction:
+    def predict(self, window: Observation) -> Prediction:
         """NO_ACT unless the flow from t-2 to t exceeds the threshold; then ``inner`` decides."""
         if not window.frames:
             with self._lock:
@@ -187,7 +188,7 @@ class EventDrivenPredictor:
 
     # --- internals ---------------------------------------------------------------------
 
-    def _score_window(self, window: Window) -> tuple[float | None, float]:
+    def _score_window(self, window: Observation) -> tuple[float | None, float]:
         """The last pair's score and the threshold, adding the window's new pairs to the day."""
         frames, offsets = window.frames, window.frame_offsets_s
         last: float | None = None

@@ -1,29 +1,30 @@
 """The LIT baseline (paper section 4.1, [4]): a task graph over detected objects and progress.
 
 ``LitPredictor`` has no memory of this user. Its task graph is built from the catalogue and
-the objects it detects in ``window.state``: a node per detected object that some catalogue
-task moves, with that object's tasks (bring: "next to the person"; put away: "in the
-designated storage area"; discard: "in the trash can"). Each tick it moves every node
-through generic stages, from the object's place and state and from what the person holds
-or touches (``touched_by_person``) and is doing (``person.activity``):
+the objects the tracker reports in ``window.state`` (a perceived ``SceneState``): a node
+per detected object that some catalogue task moves, with that object's tasks (bring: "next
+to the person"; put away: "in the designated storage area"; discard: "in the trash can").
+Each tick it moves every node through generic stages, from the object's reported place,
+state and contact (held or touched by the person):
 
     storage -> brought_out -> in_use -> released -> idle
                     (carried: held for transport, e.g. fetching or putting back)
     robot: in the gripper;  away: in the trash or out of the scene
 
-An object is ``in_use`` while the person holds or touches it doing something other than
-carrying it (``TRANSPORT_ACTIVITIES``); once used and let go on the desk it is
-``released``, and ``idle`` after a stall time without being touched again. Bringing the
-bowl in and setting it down is not use, so a bowl that was only carried in stays
-``brought_out``.
+A hold that begins where the object was not in reach (storage, or out of the scene: it is
+being fetched or carried in) is transport; one that begins on the desk is use. Once used
+and let go on the desk the object is ``released``, and ``idle`` after a stall time without
+being touched again; bringing an object in and setting it down is not use. A reported
+place must hold for ``LitConfig.settle_s`` before the graph believes it, so a tracker's
+momentary glitch does not move a node.
 
 Prediction from progress, conservative as the paper's LIT (which rarely fires):
 
 - the put-away (or discard) task of an ``idle`` object. The stall time is short (20 s)
   when the evidence of completion is strong: the object was pushed away from the person
-  (place ``desk``) or its state reads as spent (``SPENT_STATES``: "empty", "used", ...);
-  otherwise (left next to the person, e.g. the milk after pouring) it is long (45 s), as
-  the person may still need it. With several idle objects, the most recently released.
+  (place ``desk``) or its reported state reads as spent (``SPENT_STATES``); otherwise
+  (left next to the person) it is long (45 s), as the person may still need it. With
+  several idle objects, the most recently released.
 - a bring task only on graph evidence that the object is still needed: the robot took it
   to storage while it was ``released`` but not yet ``idle`` (a premature put-away). A
   person's own fetch is never anticipated: nothing generic says what this person wants
@@ -37,12 +38,12 @@ from __future__ import annotations
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
 
 from pam.memory.action import normalize_object
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
-from pam.predictor.prediction import Prediction, Window
+from pam.perception import ON_DESK, Observation, SceneState
+from pam.predictor.prediction import Prediction
 
 STAGES: tuple[str, ...] = (
     "storage",
@@ -54,24 +55,10 @@ STAGES: tuple[str, ...] = (
     "robot",
     "away",
 )
-# Holding an object while doing one of these is moving it, not using it.
-TRANSPORT_ACTIVITIES = frozenset(
-    {
-        "entering",
-        "leaving",
-        "placing",
-        "fetching",
-        "taking",
-        "putting back",
-        "setting aside",
-        "sitting down",
-        "standing up",
-        "throwing away",
-    }
-)
 # Object states that say the person is finished with it.
 SPENT_STATES = frozenset({"empty", "used", "finished", "dirty", "spent"})
-_ON_DESK = frozenset({"desk", "near_person"})
+# Where a hold that starts is a transport (fetching, carrying in), not a use.
+_OUT_OF_REACH = frozenset({"storage", "gone", "trash", ""})
 _BRING, _STORE, _DISCARD = (
     "next to the person",
     "in the designated storage area",
@@ -88,19 +75,23 @@ class LitConfig:
     stall_s: float = 20.0
     # The same, left next to the person with no such evidence: they may still need it.
     stall_near_s: float = 45.0
+    # A reported place must hold this long before the graph believes it (tracker glitches).
+    settle_s: float = 1.0
 
     def __post_init__(self) -> None:
         if not 0 < self.stall_s <= self.stall_near_s:
             raise ValueError(
                 f"need 0 < stall_s <= stall_near_s, got {self.stall_s}, {self.stall_near_s}"
             )
+        if not 0 <= self.settle_s < self.stall_s:
+            raise ValueError(f"need 0 <= settle_s < stall_s, got {self.settle_s}")
 
 
 @dataclass
 class ObjectProgress:
     """One node of the task graph: a detected object and where it is in its progress."""
 
-    name: str  # the object's name in the scene state, e.g. "wet_wipe"
+    name: str  # the object's name in the scene state, e.g. "paper_cup"
     stage: str  # one of STAGES
     since: float  # when the object entered ``stage`` (for idle: when it was released)
     used: bool = False  # the person used it today
@@ -108,6 +99,9 @@ class ObjectProgress:
     state: str = ""
     taken_early: bool = False  # the robot picked it while it was released, not yet idle
     premature_store: bool = False  # ... and put it in storage: evidence it is still needed
+    hold_from: str = ""  # where it was when the current hold began
+    seen: tuple[str, bool] = ("", False)  # the (place, held) the graph believes
+    pending: tuple[str, bool, float] | None = None  # a new report, and since when
 
     @property
     def spent(self) -> bool:
@@ -117,8 +111,8 @@ class ObjectProgress:
 class LitPredictor:
     """A ``TaskPredictor`` that tracks object progress through a task graph; no memory.
 
-    ``progress`` maps each tracked object (by normalised name: "wet wipe" for the scene's
-    "wet_wipe") to its ``ObjectProgress``;
+    ``progress`` maps each tracked object (by normalised name: "paper cup" for the
+    tracker's "paper_cup") to its ``ObjectProgress``;
     ``fired`` counts the ticks that proposed a task.
     """
 
@@ -149,7 +143,7 @@ class LitPredictor:
         with self._lock:
             self._progress.clear()
 
-    def predict(self, window: Window) -> Prediction:
+    def predict(self, window: Observation) -> Prediction:
         """Update the graph from ``window.state`` and propose the task its progress makes due."""
         with self._lock:
             self.ticks += 1
@@ -170,23 +164,32 @@ class LitPredictor:
         """The catalogue tasks that move the object ``name``, by destination."""
         return self._tasks.get(normalize_object(name), {})
 
-    def _update(self, t: float, state: Mapping[str, Any]) -> None:
-        person = state.get("person") or {}
-        activity = str(person.get("activity", "")).strip().lower()
-        holding = {normalize_object(h) for h in person.get("holding", [])}
-        for obj in state.get("objects", []):
-            name = str(obj["name"])
+    def _update(self, t: float, state: SceneState) -> None:
+        holding = {normalize_object(h) for h in state.holding}
+        for obj in state.objects:
+            name = obj.name
             if not self.tasks_of(name):
                 continue  # no task moves it: not part of the graph
             key = normalize_object(name)
-            place = str(obj.get("place", ""))
-            held = bool(obj.get("touched_by_person")) or key in holding or place == "hand"
+            held = obj.touched or key in holding or obj.place == "hand"
             node = self._progress.get(key)
             if node is None:
-                node = ObjectProgress(name=name, stage="", since=t)
+                node = ObjectProgress(name=name, stage="", since=t, seen=(obj.place, held))
                 self._progress[key] = node
-            node.place, node.state = place, str(obj.get("state") or "")
-            stage = self._stage(node, place, held, activity, t)
+            report = (obj.place, held)
+            if report != node.seen:
+                if node.pending is None or node.pending[:2] != report:
+                    node.pending = (*report, t)
+                if t - node.pending[2] + 1e-9 < self.config.settle_s:
+                    continue  # not believed yet
+                if held and not node.seen[1]:
+                    node.hold_from = node.seen[0]
+                node.seen, node.pending = report, None
+            else:
+                node.pending = None
+            place, held = node.seen
+            node.place, node.state = place, obj.state
+            stage = self._stage(node, place, held, t)
             if stage != node.stage:
                 if stage == "robot":
                     # Whether the robot took it before the person was done with it.
@@ -199,7 +202,7 @@ class LitPredictor:
                     node.since = t  # idle keeps the release time
                 node.stage = stage
 
-    def _stage(self, node: ObjectProgress, place: str, held: bool, activity: str, t: float) -> str:
+    def _stage(self, node: ObjectProgress, place: str, held: bool, t: float) -> str:
         if place == "gripper":
             return "robot"
         if place in ("trash", "gone"):
@@ -207,11 +210,11 @@ class LitPredictor:
         if place == "storage":
             return "storage"
         if held:
-            if activity in TRANSPORT_ACTIVITIES:
+            if node.hold_from in _OUT_OF_REACH:
                 return "carried"
             node.used = True
             return "in_use"
-        if place in _ON_DESK:
+        if place in ON_DESK:
             if not node.used:
                 return "brought_out"
             released = node.since if node.stage in ("released", "idle") else t
@@ -252,7 +255,6 @@ class LitPredictor:
 __all__ = [
     "SPENT_STATES",
     "STAGES",
-    "TRANSPORT_ACTIVITIES",
     "LitConfig",
     "LitPredictor",
     "ObjectProgress",

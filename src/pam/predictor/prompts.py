@@ -8,21 +8,31 @@ block is ``pam.memory.render``, the task block ``TaskCatalog.render``.
 
 from __future__ import annotations
 
-import base64
 from typing import Any, Literal
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory
 from pam.memory.render import render
-from pam.predictor.prediction import WINDOW_SIZE, Window
+from pam.perception import WINDOW_SIZE, Observation
+from pam.vlm.images import data_url
 
 Variant = Literal["none", "list", "fsm"]
 
-DESK_ENVIRONMENT = (
-    "- A single person uses a personal desk for ordinary daily activities.\n"
-    "- The designated storage area is a corner of that desk; water, drinks, milk, bowls and "
-    "cereal are kept there when nobody is using them."
-)
+
+def desk_environment(catalog: TaskCatalog) -> str:
+    """The Environment block: the desk, and the storage area with the catalogue's objects."""
+    stored = ("next to the person", "in the designated storage area")
+    names = list(dict.fromkeys(t.parsed.object for t in catalog if t.location in stored))
+    desk = "- A single person uses a personal desk for ordinary daily activities."
+    if not names:
+        return desk + "\n- The designated storage area is a corner of that desk."
+    listed = ", ".join(names[:-1]) + f" and {names[-1]}" if len(names) > 1 else names[0]
+    return (
+        f"{desk}\n- The designated storage area is a corner of that desk; {listed} "
+        f"{'are' if len(names) > 1 else 'is'} kept there when nobody is using "
+        f"{'them' if len(names) > 1 else 'it'}."
+    )
+
 
 PREDICTION_SCHEMA: dict[str, Any] = {
     "title": "prediction",
@@ -142,11 +152,15 @@ def system_prompt(
     memory: Memory | None,
     catalog: TaskCatalog,
     *,
-    environment: str = DESK_ENVIRONMENT,
+    environment: str | None = None,
     window: int = WINDOW_SIZE,
 ) -> str:
-    """The system prompt for ``memory``'s variant (no memory: the zero-shot baseline)."""
+    """The system prompt for ``memory``'s variant (no memory: the zero-shot baseline).
+
+    ``environment`` replaces the Environment block (default: ``desk_environment(catalog)``).
+    """
     variant = variant_of(memory)
+    environment = environment or desk_environment(catalog)
     parts = [
         _ROLE,
         "",
@@ -173,11 +187,7 @@ def system_prompt(
     return "\n".join(parts)
 
 
-def data_url(jpeg: bytes) -> str:
-    return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
-
-
-def user_content(window: Window) -> list[dict[str, Any]]:
+def user_content(window: Observation) -> list[dict[str, Any]]:
     """The user turn of one tick: the time, then each frame labelled by its offset, oldest first."""
     n = len(window.frames)
     content: list[dict[str, Any]] = [

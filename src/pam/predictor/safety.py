@@ -3,10 +3,13 @@
 Whatever the model says, a task is not dispatched when:
 1. the person is holding or touching the task's object (the robot must wait until it is
    set down, appendix E's rule made binding);
-2. the object is already where the task would put it (e.g. the milk is next to the person);
+2. the object is already where the task would put it (e.g. it is already next to the person);
 3. the same task is still running on the executor;
 and, as a matter of fact rather than policy, when the object is not in the scene.
 
+The facts come from perception (``SceneFacts.of`` the tracker's latest ``SceneState``),
+never from the simulator's truth: a hold the tracker has not seen yet blocks nothing here,
+and System 1 (the executor and the arm's own checks) still refuses what it finds held.
 The filter never changes what the model predicted: the decision keeps its task index
 for the log and the metrics, and ``dispatch`` says whether it may go to System 1.
 """
@@ -16,14 +19,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal
 
 from pam.memory.action import normalize_object
 from pam.memory.catalog import TaskCatalog
+from pam.perception import PLACES, SceneState
 from pam.predictor.prediction import Prediction
-
-Place = Literal["storage", "desk", "near_person", "hand", "gripper", "trash", "gone"]
-PLACES: tuple[str, ...] = ("storage", "desk", "near_person", "hand", "gripper", "trash", "gone")
 
 # Where each catalogue location leaves the object.
 _DESTINATION: dict[str, str] = {
@@ -43,8 +43,15 @@ class SceneFacts:
     """
 
     held: frozenset[str] = frozenset()
-    places: Mapping[str, Place] = field(default_factory=dict)
+    places: Mapping[str, str] = field(default_factory=dict)
     running_task: int | None = None
+
+    @classmethod
+    def of(cls, state: SceneState | None, running_task: int | None = None) -> SceneFacts:
+        """The facts in a tracker report (no report: nothing is known, nothing is blocked)."""
+        if state is None:
+            return cls(running_task=running_task)
+        return cls(held=state.held, places=state.places, running_task=running_task)
 
     def __post_init__(self) -> None:
         bad = {k: v for k, v in self.places.items() if v not in PLACES}

@@ -14,17 +14,17 @@ import httpx
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
+from pam.perception import Observation
 from pam.predictor.answer import ErrorCounts, parse_prediction
-from pam.predictor.chat import ChatClient, ChatStats, VlmConfig
-from pam.predictor.prediction import Prediction, Window
+from pam.predictor.prediction import Prediction
 from pam.predictor.prompts import (
-    DESK_ENVIRONMENT,
     PREDICTION_SCHEMA,
     Variant,
     system_prompt,
     user_content,
     variant_of,
 )
+from pam.vlm.chat import ChatClient, ChatStats, VlmConfig
 
 
 class VlmPredictor:
@@ -43,7 +43,7 @@ class VlmPredictor:
         *,
         client: ChatClient | None = None,
         transport: httpx.BaseTransport | None = None,
-        environment: str = DESK_ENVIRONMENT,
+        environment: str | None = None,
     ) -> None:
         self.catalog = catalog
         self.config = config or (client.config if client else VlmConfig())
@@ -82,7 +82,7 @@ class VlmPredictor:
     def reset(self) -> None:
         """Nothing to forget: each tick is answered from its own window."""
 
-    def messages(self, window: Window) -> list[dict]:
+    def messages(self, window: Observation) -> list[dict]:
         """The chat messages for ``window`` (system prompt, then the tick's user turn)."""
         with self._lock:
             system = self._system
@@ -91,7 +91,7 @@ class VlmPredictor:
             {"role": "user", "content": user_content(window)},
         ]
 
-    def predict(self, window: Window) -> Prediction:
+    def predict(self, window: Observation) -> Prediction:
         """Ask the server; a transport, truncation or parse failure is NO_ACT with ``error``."""
         if not window.frames:
             return self.errors.add(

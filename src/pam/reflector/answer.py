@@ -14,8 +14,8 @@ from pam.memory.catalog import TaskCatalog
 from pam.memory.codec import from_dict
 from pam.memory.model import FsmMemory, Memory
 from pam.memory.validate import Issue, MemoryValidationError
-from pam.predictor.answer import extract_json_object
 from pam.reflector.reflection import MemoryKind
+from pam.vlm.json_text import extract_json_object
 
 _THINK = re.compile(r"^\s*(?:<think>)?(?P<think>.*?)</think>\s*", re.DOTALL)
 

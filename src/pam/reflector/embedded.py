@@ -1,30 +1,34 @@
-"""The ``embedded`` reflector: appendix F's rules applied by an algorithm to the day's logs.
+"""The ``embedded`` reflector: appendix F's rules applied by an algorithm to what was perceived.
 
-No model server. It reads the perceived scene events (what a camera-based perception
-module reported), the action log (what the person and the robot did) and System 2's
-decisions, and writes the next memory:
+No model server. It reads only the day's ``DayObservation``: the perceived scene events,
+the tracker's scene states (cleaned of glitches by ``Timeline``), the robot's own
+dispatches and outcomes, and the person's feedback. Then it writes the next memory:
 
-1. **Phases** (FSM only): the day is segmented by the person's sustained activities: a
-   durative activity of a new kind (pouring, eating, typing, wiping, drinking, ...) starts
-   a new phase, named by that activity; the time before the first one is ``arriving`` and
-   the time after the person stands up to go is ``leaving``. A phase that recurs is the
-   same state (working -> cleaning_up -> working is a loop). Transitions fire on the
-   first event of the next phase.
-2. **Take-over opportunities**: every pick-and-place the person performed that is a
-   catalogue task (fetching an object from storage, putting it back, throwing it away),
-   and every used-up object the person left on the desk whose catalogue task would clear
-   it. Rules only ever mirror these (never invented actions).
-3. **Cues**: for each opportunity, the latest event before the person acted that the person
-   produces whether or not the robot helps (never fetching, taking, putting back or
-   throwing away, which the robot may pre-empt; never a robot event), and not one in which
-   the person is in motion with the rule's own object (same-object triggers are
-   forbidden; releasing it, "finishes pouring the cereal", is allowed for putting it away).
-   The rule goes into the phase in which its cue occurred.
+1. **Phases** (FSM only): what the person was busy with, from the tracker (an object held
+   or touched on the desk for a while, not carried to or from storage), one phase per
+   object of activity; the time before the first is ``arriving`` and the time after the
+   person gets up for good is ``leaving``. A phase that recurs is the same state (a loop).
+   A transition fires on the event perceived as the next phase began.
+2. **Take-over opportunities**: every move of the person's that a catalogue task could
+   have done for them, read from the tracker: an object taken out of storage (bring it),
+   put back into storage (put it away), thrown in the trash (discard it), and an object the
+   person used and left on the desk when they went (clear it). Rules only ever mirror these.
+3. **Cues**: for each opportunity, the latest perceived event before the person acted that
+   the person produces whether or not the robot helps: never a robot event, never an event
+   of taking, fetching, putting back or throwing away (the robot may pre-empt those; read
+   from the event's structured kind, else from its words, and from the tracker: a
+   transport that ends as the event is reported), and not one in which the person is busy
+   with the rule's own object (same-object triggers are forbidden; letting go of it, as
+   after using it, is allowed for putting it away). The rule goes into the phase in which
+   its cue occurred.
 4. **Updates**: a rule whose action the person still did themselves, with no dispatch of
    it in time, is broadened with the latest valid cue it does not cover yet (the old cues
-   stay), or duplicated into the phase where today's cue happened; a rule that fired and
-   was undone by the person is removed; feedback that asks the robot not to handle an
-   object removes the rules that do; nothing is removed because it did not occur today.
+   stay), or duplicated into the phase where today's cue happened; a rule whose task the
+   robot carried out and the person undid is removed; feedback that asks the robot not to
+   handle an object removes the rules that do; nothing is removed because it did not occur.
+
+Nothing here knows a routine, an object or a caption bank: object names come from the
+catalogue and from perception, event classes from ``pam.predictor.cues``.
 """
 
 from __future__ import annotations
@@ -33,7 +37,6 @@ import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import (
@@ -46,40 +49,20 @@ from pam.memory.model import (
     State,
     Transition,
 )
-from pam.predictor.cues import conflict, profile
+from pam.perception import ON_DESK, DayObservation, SceneEvent
+from pam.predictor.cues import CueProfile, Vocabulary, conflict, profile_event, profile_text
 from pam.predictor.matcher import DEFAULT_THRESHOLD, Embedder
-from pam.reflector.reflection import DayMaterial, MemoryKind, Reflection
-from pam.sim.actions import ActionRecord
-from pam.sim.dataset import Day, load_day
-from pam.sim.events import SceneEvent
+from pam.reflector.reflection import MemoryKind, Reflection
+from pam.reflector.timeline import OUT_OF_REACH, Timeline
 
-# A person action that a catalogue task can take over, and where it leaves the object.
-TAKEOVER = {
-    "fetch_from_storage": "next to the person",
-    "put_back": "in the designated storage area",
-    "throw_away": "in the trash can",
-}
-# Events the robot may pre-empt: a trigger on them might never be observed once it helps.
-PREEMPTABLE = {"take", "fetch_from_storage", "put_back", "throw_away"}
-# Events in which the person is in motion with the objects named.
-IN_MOTION = {"take", "fetch_from_storage", "put_back", "throw_away", "pour_start", "eat_start",
-             "drink_start", "use_start", "wipe_start", "take_pill"}  # fmt: skip
-# Sustained activities and the phase each starts.
-PHASE_OF = {"pour": "preparing_food", "eat": "eating", "drink": "drinking", "type": "working",
-            "wipe": "cleaning_up", "use": "using_objects", "take_pill": "taking_medication"}  # fmt: skip
-DESCRIPTIONS = {
-    "arriving": "The person arrives and settles at the desk.",
-    "preparing_food": "The person prepares food.",
-    "eating": "The person eats.",
-    "drinking": "The person drinks.",
-    "working": "The person works on the laptop.",
-    "cleaning_up": "The person cleans up.",
-    "using_objects": "The person uses objects on the desk.",
-    "taking_medication": "The person takes their medication.",
-    "leaving": "The person gets up and leaves the desk.",
-}
-USED_UP = {"used", "empty"}
+BRING, STORE, DISCARD = "next to the person", "in the designated storage area", "in the trash can"
+# A perceived event may be reported this late (s); a tracker change up to SETTLE_S later.
+REPORT_SLACK_S = 3.0
+# Event classes that open an activity phase, and the leaving phase.
+BEGIN = frozenset({"start", "open", "take", "sit", "arrive"})
+GO = frozenset({"stand", "leave"})
 MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almost anything)
+UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
 _NEGATION = re.compile(r"\b(don'?t|do not|never|stop|no need|not)\b", re.IGNORECASE)
 
 
@@ -90,40 +73,29 @@ class Opportunity:
     task: int
     t: float
     lower: float  # cues before this are about an earlier use of the object
+    obj: str  # the tracker's name of the object
     leftover: bool  # an object left on the desk, not an action the person performed
 
 
 @dataclass(frozen=True)
-class Segment:
+class Phase:
     phase: str
     start: float
     first_caption: str
+    obj: str = ""  # the object the person was busy with ('' for arriving / leaving)
 
 
-def _person_events(day: Day) -> list[SceneEvent]:
-    return sorted((e for e in day.events if e.actor == "person"), key=lambda e: e.time)
+def phase_id(name: str) -> str:
+    """The state id of the phase spent busy with ``name``: 'with_<name>'."""
+    words = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_")
+    return f"with_{words}" if words else "busy"
 
 
-def segment(events: Sequence[SceneEvent]) -> list[Segment]:
-    """The day's phases in order (consecutive duplicates merged)."""
-    segs = [Segment("arriving", 0.0, "")]
-    for e in events:
-        base = e.kind.removesuffix("_start")
-        phase = None
-        if e.kind in ("stand_up", "leave") and segs[-1].phase != "arriving":
-            phase = "leaving"
-        elif (e.kind.endswith("_start") or e.kind == "take_pill") and base in PHASE_OF:
-            phase = PHASE_OF[base]
-        if phase and phase != segs[-1].phase and segs[-1].phase != "leaving":
-            segs.append(Segment(phase, e.time, e.caption))
-    return segs
-
-
-def phase_at(segs: Sequence[Segment], t: float) -> str:
-    current = segs[0].phase
-    for s in segs:
-        if s.start <= t:
-            current = s.phase
+def phase_at(phases: Sequence[Phase], t: float) -> str:
+    current = phases[0].phase
+    for p in phases:
+        if p.start <= t + 1e-9:
+            current = p.phase
     return current
 
 
@@ -144,121 +116,197 @@ class EmbeddedReflector:
         self.catalog = catalog
         self.embedder = embedder or Embedder()
         self.threshold = threshold
-        self._objects = {i: self._object_names(i) for i in range(len(catalog))}
-
-    def _object_names(self, i: int) -> set[str]:
-        t = self.catalog[i]
-        names = {t.object, *t.aliases}
-        return {n.replace(" ", "_") for n in names} | {n for n in names}
+        self._notes: list[str] = []
 
     # --- the Reflector protocol ---------------------------------------------------------
 
-    def reflect(self, day: DayMaterial, prior: Memory | None) -> Reflection:
+    def reflect(self, day: DayObservation, prior: Memory | None) -> Reflection:
         start = time.perf_counter()
-        if day.day_dir is None:
-            return Reflection(prior, error="bad_input: the embedded reflector needs the day folder")
-        try:
-            logs = load_day(Path(day.day_dir), check_frames=False)
-            memory = self._reflect(logs, day, prior)
-        except ValueError as exc:  # a bad day folder: keep the prior memory
-            return Reflection(prior, error=f"bad_input: {exc}", wall_s=time.perf_counter() - start)
-        return Reflection(memory, reasoning=self._notes_text(), wall_s=time.perf_counter() - start)
-
-    # --- internals ----------------------------------------------------------------------
-
-    def _task_of(self, obj: str, location: str) -> int | None:
-        for i, t in enumerate(self.catalog):
-            if t.location == location and obj in self._objects[i]:
-                return i
-        return None
-
-    def opportunities(self, day: Day) -> list[Opportunity]:
-        events = _person_events(day)
-        person = [a for a in day.actions if a.actor == "person"]
-        out: list[Opportunity] = []
-        last_fetch = 0.0  # what made the person want X happened after they got the previous thing
-        for a in person:
-            loc = TAKEOVER.get(a.kind)
-            if loc is None or not a.objects:
-                continue
-            task = self._task_of(a.objects[0], loc)
-            if task is not None:
-                lower = self._lower(events, a.objects[0], a.t_start)
-                if a.kind == "fetch_from_storage":
-                    lower = max(lower, last_fetch)
-                out.append(Opportunity(task, a.t_start, lower, False))
-            if a.kind == "fetch_from_storage":
-                last_fetch = a.t_start
-        out.extend(self._leftovers(day, person, events))
-        return sorted(out, key=lambda o: o.t)
-
-    def _lower(self, events: Sequence[SceneEvent], obj: str, t: float) -> float:
-        """The last time before ``t`` the person was in motion with ``obj`` (0 if never)."""
-        times = [e.time for e in events if e.time < t and e.kind in IN_MOTION and obj in e.objects]
-        return max(times, default=0.0)
-
-    def _leftovers(
-        self, day: Day, person: Sequence[ActionRecord], events: Sequence[SceneEvent]
-    ) -> list[Opportunity]:
-        """Used-up objects the person set down and never touched again."""
-        out = []
-        for i, a in enumerate(person):
-            for obj, state in a.sets.items():
-                if state not in USED_UP:
-                    continue
-                later = [b for b in person[i + 1 :] if obj in b.objects]
-                if later and any(b.kind in TAKEOVER for b in later):
-                    continue  # the person cleared it: that is an action opportunity instead
-                placed = [b for b in later if b.kind in ("place", "set_aside")]
-                when = placed[0].t_end if placed else a.t_end
-                for loc in ("in the trash can", "in the designated storage area"):
-                    task = self._task_of(obj, loc)
-                    if task is not None:
-                        out.append(Opportunity(task, when, self._lower(events, obj, when), True))
-                        break
-        return out
-
-    def cues(self, day: Day, opp: Opportunity) -> list[SceneEvent]:
-        """Valid cues for an opportunity, latest first."""
-        task = self.catalog[opp.task]
-        names = self._objects[opp.task]
-        bringing = task.location == "next to the person"
-        out = []
-        for e in _person_events(day):
-            if not (opp.lower <= e.time < opp.t or (opp.leftover and e.time == opp.t)):
-                continue
-            if e.kind in PREEMPTABLE or e.kind == "ongoing":
-                continue
-            same = bool(names & set(e.objects))
-            if same and (bringing or e.kind in IN_MOTION):
-                continue
-            out.append(e)
-        return sorted(out, key=lambda e: e.time, reverse=True)
-
-    def _covers(self, rule: Rule, caption: str) -> bool:
-        cap = profile(caption)
-        for clause in rule.clauses:
-            if conflict(profile(clause), cap):
-                continue
-            if self.embedder.similarity(clause, caption) >= self.threshold:
-                return True
-        return False
-
-    def _fired_in_time(self, decisions: Sequence[tuple[float, int]], opp: Opportunity) -> bool:
-        return any(
-            k == opp.task and opp.lower <= t < opp.t + (1 if opp.leftover else 0)
-            for t, k in decisions
+        if day.catalog.actions != self.catalog.actions:
+            return Reflection(prior, error="bad_input: the day's task catalogue is not this one")
+        memory = _Day(self, day).reflect(prior)
+        return Reflection(
+            memory, reasoning="\n".join(self._notes), wall_s=time.perf_counter() - start
         )
 
-    def _reflect(self, day: Day, material: DayMaterial, prior: Memory | None) -> Memory:
-        self._notes: list[str] = []
-        segs = segment(_person_events(day))
-        rules = self._rules_by_phase(prior)
-        order = [s.phase for s in segs]
-        for opp in self.opportunities(day):
-            cands = self.cues(day, opp)
+    def task_of(self, name: str, location: str) -> int | None:
+        """The catalogue task that moves the object ``name`` (a tracker label) to ``location``."""
+        return self.catalog.index_of(
+            f"Pick up the {name.replace('_', ' ')} and place it {location}."
+        )
+
+
+class _Day:
+    """One reflection: the day's perception, read once, and the rules being edited."""
+
+    def __init__(self, owner: EmbeddedReflector, day: DayObservation) -> None:
+        self.r = owner
+        self.day = day
+        self.kind = owner.kind
+        self.catalog = owner.catalog
+        self.notes = owner._notes
+        self.notes.clear()
+        self.vocab = Vocabulary(owner.catalog, [o for e in day.events for o in e.objects])
+        self.profiles = {id(e): profile_event(e, self.vocab) for e in day.events}
+        self.events = sorted(
+            (e for e in day.events if not self.profiles[id(e)].by_robot), key=lambda e: e.t
+        )
+        self.vocab.add(o.name for s in day.states for o in s.objects)
+        tracked = {o.name for s in day.states for o in s.objects}
+        marks = {
+            n: [e.t for e in self.events if self.vocab.key(n) in self.profiles[id(e)].objects]
+            for n in tracked
+        }
+        self.timeline = Timeline(day.states, marks)
+        # Moves the robot could have made instead (fetching from storage, putting back,
+        # throwing away): an event reported during one may not be seen once it helps.
+        self._transports = self.timeline.transports()
+        self._fetches = [
+            self.timeline.split(m)[0]
+            for n in self.timeline.objects
+            for m in self.timeline.moves(n)
+            if m.source == "storage"
+        ]
+
+    def profile(self, e: SceneEvent) -> CueProfile:
+        return self.profiles[id(e)]
+
+    # --- what the person did ------------------------------------------------------------
+
+    def opportunities(self) -> list[Opportunity]:
+        tl = self.timeline
+        fetches = sorted(m.start for n in tl.objects for m in tl.moves(n) if m.source == "storage")
+        left = tl.left_at()
+        out: list[Opportunity] = []
+        for name in tl.objects:
+            moves = tl.moves(name)
+            last_use = 0.0
+            for m in moves:
+                if m.source == "storage" and m.to != "storage":
+                    task = self.r.task_of(name, BRING)
+                    lower = max((t for t in fetches if t < m.start - 1e-6), default=0.0)
+                    if task is not None:
+                        out.append(Opportunity(task, m.start, lower, name, False))
+                elif m.to in ("storage", "trash") and m.source not in OUT_OF_REACH:
+                    task = self.r.task_of(name, STORE if m.to == "storage" else DISCARD)
+                    if task is not None:
+                        out.append(Opportunity(task, m.start, last_use, name, False))
+                last_use = m.end
+            out.extend(self._leftover(name, moves, left))
+        return sorted(out, key=lambda o: o.t)
+
+    def _leftover(self, name: str, moves, left: float | None) -> list[Opportunity]:
+        """An object the person used and left on the desk when they went."""
+        segs = self.timeline.segments.get(name, [])
+        if left is None or not segs or segs[-1].place not in ON_DESK:
+            return []
+        used = [m for m in moves if m.source not in OUT_OF_REACH and m.to in ON_DESK]
+        if not used:
+            return []
+        last = used[-1]
+        for location in (DISCARD, STORE):
+            task = self.r.task_of(name, location)
+            if task is not None:
+                # Cues after it was picked up for the last time (not the moment it was).
+                return [Opportunity(task, last.end, last.start + 1.0, name, True)]
+        return []
+
+    def _preemptable(self, e: SceneEvent) -> bool:
+        """Whether ``e`` reports a move the robot could pre-empt: putting back or throwing
+        away (its kind or words say so), taking something that the tracker shows coming out
+        of storage, or, when neither kind nor words say what happened, any event reported
+        during (or just after: reports are late) such a move."""
+        groups = self.profile(e).groups
+
+        def during(parts) -> bool:
+            return any(a - 1.0 <= e.t <= b + REPORT_SLACK_S for a, b in parts if a is not None)
+
+        if groups & {"store", "trash"}:
+            return True
+        if "take" in groups:
+            return during(self._fetches) if self.day.states else True
+        return not groups and during(self._transports)
+
+    def _busy_with(self, name: str, e: SceneEvent) -> bool:
+        """Whether the person is busy with ``name`` as ``e`` is reported (holding it, and not
+        letting go of it just then: releasing an object is not being in motion with it)."""
+        if not self.timeline.held_at(name, e.t + 0.5):
+            return False
+        return not any(
+            e.t - REPORT_SLACK_S <= m.end <= e.t + 1.5 for m in self.timeline.moves(name)
+        )
+
+    def cues(self, opp: Opportunity) -> list[SceneEvent]:
+        """Valid cues for an opportunity, latest first."""
+        bringing = self.catalog[opp.task].location == BRING
+        key = self.vocab.key(opp.obj)
+        out = []
+        for e in self.events:
+            about = key in self.profile(e).objects
+            # A leftover's own release may be reported late; other cues must come before.
+            hi = opp.t + (REPORT_SLACK_S if about else 1.0) if opp.leftover else opp.t
+            if not opp.lower <= e.t < hi + 1e-9:
+                continue
+            if self._preemptable(e):
+                continue
+            if about and (bringing or self._busy_with(opp.obj, e)):
+                continue
+            out.append(e)
+        return sorted(out, key=lambda e: e.t, reverse=True)
+
+    # --- phases ---------------------------------------------------------------------------
+
+    def phases(self) -> list[Phase]:
+        """The day's phases in order (consecutive duplicates merged). A phase starts when
+        the event that announces it was perceived (the one its transition fires on), so a
+        rule on that very event belongs to the phase it opens, as the predictor sees it."""
+        out = [Phase("arriving", 0.0, "")]
+        for act in self.timeline.activities():
+            pid = phase_id(act.name)
+            if pid != out[-1].phase:
+                event = self._announcing(act.start, act.name, BEGIN)
+                start = max(out[-1].start, min(act.start, event.t)) if event else act.start
+                out.append(Phase(pid, start, event.caption if event else "", act.name))
+        left = self.timeline.left_at()
+        if left is not None and left > out[-1].start and len(out) > 1:
+            event = self._announcing(left, "", GO)
+            start = max(out[-1].start, min(left, event.t)) if event else left
+            out.append(Phase("leaving", start, event.caption if event else ""))
+        return out
+
+    def _announcing(self, t: float, name: str, classes: frozenset[str]) -> SceneEvent | None:
+        """The event perceived as a phase began at ``t``: one about its object (``name``) and
+        of the classes that begin something, preferably; never one the robot may pre-empt."""
+        near = [
+            e
+            for e in self.events
+            if t - 1.5 <= e.t <= t + REPORT_SLACK_S + 1.0 and not self._preemptable(e)
+        ]
+        if not near:
+            return None
+        key = self.vocab.key(name) if name else None
+
+        def rank(e: SceneEvent) -> tuple:
+            prof = self.profile(e)
+            return (
+                bool(key) and prof.first_object == key,
+                bool(prof.groups & classes),
+                not (prof.groups - classes),
+                -abs(e.t - t),
+            )
+
+        return max(near, key=rank)
+
+    # --- the update -----------------------------------------------------------------------
+
+    def reflect(self, prior: Memory | None) -> Memory:
+        phases = self.phases() if self.kind == "fsm" else [Phase("arriving", 0.0, "")]
+        rules = self._rules_by_phase(prior, phases)
+        for opp in self.opportunities():
+            tid = self.catalog[opp.task].id
+            cands = self.cues(opp)
             if not cands:
-                self._notes.append(f"{self.catalog[opp.task].id} at {opp.t:.0f}s: no valid cue")
+                self.notes.append(f"{tid} at {opp.t:.0f}s: no valid cue")
                 continue
             action = self.catalog[opp.task].action
             existing = [
@@ -269,98 +317,129 @@ class EmbeddedReflector:
             ]
             if not existing:
                 cue = cands[0]
-                ph = phase_at(segs, cue.time) if self.kind == "fsm" else None
-                rules.setdefault(ph, []).append(
-                    self._new_rule(cue.caption, action, material.day, cue.time, opp.t)
-                )
-                self._notes.append(f"add {self.catalog[opp.task].id} on '{cue.caption}' in {ph}")
+                ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
+                rules.setdefault(ph, []).append(self._new_rule(cue.caption, action, cue.t, opp.t))
+                self.notes.append(f"add {tid} on '{cue.caption}' in {ph}")
                 continue
-            if self._fired_in_time(material.decisions, opp):
+            if self._fired_in_time(opp):
                 continue
-            self._broaden(rules, existing, cands, segs, action, material.day, opp)
-        self._remove_undone(day, segs, rules)
-        self._apply_feedback(material.feedback, rules)
-        return self._assemble(prior, rules, segs, order)
+            self._broaden(rules, existing, cands, phases, action, opp)
+        self._remove_undone(phases, rules)
+        self._apply_feedback(rules)
+        return self._assemble(prior, rules, phases)
 
-    def _new_rule(self, cue: str, action: str, day: int, t0: float, t1: float) -> Rule:
+    def _new_rule(self, cue: str, action: str, t0: float, t1: float) -> Rule:
+        d = self.day.day
         prov = Provenance(
-            day=day,
+            day=d,
             t_start_s=round(t0, 1),
             t_end_s=round(max(t0, t1), 1),
-            reflection=f"day{day}-{self.kind}",
+            reflection=f"day{d}-{self.kind}",
         )
         return Rule(trigger=cue, action=action, meta=RuleMeta(provenance=(prov,)))
 
-    def _broaden(self, rules, existing, cands, segs, action, day, opp) -> None:
+    def _covers(self, rule: Rule, event: SceneEvent) -> bool:
+        cap = self.profile(event)
+        for clause in rule.clauses:
+            if conflict(profile_text(clause, self.vocab), cap):
+                continue
+            if self.r.embedder.similarity(clause, event.caption) >= self.r.threshold:
+                return True
+        return False
+
+    def _fired_in_time(self, opp: Opportunity) -> bool:
+        return any(
+            k == opp.task and opp.lower <= t < opp.t + (1 if opp.leftover else 0)
+            for t, k in self.day.dispatches
+        )
+
+    def _broaden(self, rules, existing, cands, phases, action, opp) -> None:
         tid = self.catalog[opp.task].id
         for cue in cands:
-            ph = phase_at(segs, cue.time) if self.kind == "fsm" else None
+            ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
             here = [r for p, r in existing if p == ph]
             if not here:  # the cue happens in a phase the rule is not in: duplicate it there
-                rules.setdefault(ph, []).append(
-                    self._new_rule(cue.caption, action, day, cue.time, opp.t)
-                )
-                self._notes.append(f"duplicate {tid} into {ph} on '{cue.caption}'")
+                rules.setdefault(ph, []).append(self._new_rule(cue.caption, action, cue.t, opp.t))
+                self.notes.append(f"duplicate {tid} into {ph} on '{cue.caption}'")
                 return
             rule = here[0]
-            if self._covers(rule, cue.caption):
+            if self._covers(rule, cue):
                 continue
             if len(rule.clauses) >= MAX_CLAUSES:
                 return
             new = rule.with_clause(cue.caption)
             meta = rule.meta or RuleMeta()
+            d = self.day.day
             prov = Provenance(
-                day=day,
-                t_start_s=round(cue.time, 1),
+                day=d,
+                t_start_s=round(cue.t, 1),
                 t_end_s=round(opp.t, 1),
-                reflection=f"day{day}-{self.kind}",
+                reflection=f"day{d}-{self.kind}",
             )
             new = replace(new, meta=replace(meta, provenance=(*meta.provenance, prov)))
             lst = rules[ph]
             lst[lst.index(rule)] = new
-            self._notes.append(f"broaden {tid} in {ph} with '{cue.caption}'")
+            self.notes.append(f"broaden {tid} in {ph} with '{cue.caption}'")
             return
 
-    def _remove_undone(self, day: Day, segs, rules) -> None:
-        """A robot pick-and-place the person reverted: the rule that asked for it was wrong."""
-        robot = [a for a in day.actions if a.actor == "robot" and a.result == "done" and a.objects]
-        person = [
-            a
-            for a in day.actions
-            if a.actor == "person" and a.reaction and a.kind not in ("skip", "wait")
-        ]
-        dest = {
-            "near_person": "next to the person",
-            "storage": "in the designated storage area",
-            "trash": "in the trash can",
-        }
-        for r in robot:
-            task = self._task_of(r.objects[0], dest.get(r.destination or "", ""))
-            if task is None:
+    def _remove_undone(self, phases, rules) -> None:
+        """A task the robot carried out and the person reverted: the rule that asked was wrong."""
+        tl = self.timeline
+        for out in self.day.robot:
+            if out.outcome not in ("accepted", "succeeded"):
                 continue
-            undone = any(p.t_start >= r.t_end and r.objects[0] in p.objects for p in person)
-            if not undone:
-                continue
-            ph = phase_at(segs, r.t_start) if self.kind == "fsm" else None
-            before = len(rules.get(ph, []))
-            rules[ph] = [x for x in rules.get(ph, []) if self.catalog.index_of(x.action) != task]
-            if len(rules[ph]) < before:
-                self._notes.append(f"remove {self.catalog[task].id} from {ph}: the person undid it")
+            task = self.catalog[out.task_index]
+            names = [n for n in tl.objects if self.r.task_of(n, task.location) == out.task_index]
+            dest = {BRING: ON_DESK, STORE: {"storage"}, DISCARD: {"trash"}}[task.location]
+            for name in names:
+                segs = tl.segments[name]
+                delivered = next(
+                    (
+                        s.start
+                        for i, s in enumerate(segs)
+                        if s.start >= out.t
+                        and s.place in dest
+                        and i
+                        and segs[i - 1].place == "gripper"
+                    ),
+                    None,
+                )
+                if delivered is None:
+                    continue
+                undone = any(
+                    m.start > delivered
+                    and m.start - delivered < UNDO_WINDOW_S
+                    and m.source in dest
+                    and m.to not in dest
+                    for m in tl.moves(name)
+                )
+                if not undone:
+                    continue
+                ph = phase_at(phases, out.t) if self.kind == "fsm" else None
+                before = len(rules.get(ph, []))
+                rules[ph] = [
+                    x
+                    for x in rules.get(ph, [])
+                    if self.catalog.index_of(x.action) != out.task_index
+                ]
+                if len(rules[ph]) < before:
+                    self.notes.append(f"remove {task.id} from {ph}: the person undid it")
 
-    def _apply_feedback(self, feedback: str, rules) -> None:
-        for sentence in re.split(r"[.!?;\n]+", feedback or ""):
+    def _apply_feedback(self, rules) -> None:
+        for sentence in re.split(r"[.!?;\n]+", self.day.feedback or ""):
             if not _NEGATION.search(sentence):
                 continue
-            low = sentence.lower()
-            for i in range(len(self.catalog)):
-                if any(n.replace("_", " ") in low for n in self._objects[i]):
-                    for ph in rules:
-                        kept = [r for r in rules[ph] if self.catalog.index_of(r.action) != i]
-                        if len(kept) < len(rules[ph]):
-                            self._notes.append(f"feedback: remove {self.catalog[i].id} from {ph}")
-                        rules[ph] = kept
+            named = set(self.vocab.objects_in(sentence))
+            for i, task in enumerate(self.catalog):
+                if task.object not in named:
+                    continue
+                for ph in rules:
+                    kept = [r for r in rules[ph] if self.catalog.index_of(r.action) != i]
+                    if len(kept) < len(rules[ph]):
+                        self.notes.append(f"feedback: remove {task.id} from {ph}")
+                    rules[ph] = kept
 
-    def _rules_by_phase(self, prior: Memory | None) -> dict[str | None, list[Rule]]:
+    def _rules_by_phase(self, prior: Memory | None, phases) -> dict[str | None, list[Rule]]:
         out: dict[str | None, list[Rule]] = {}
         if isinstance(prior, FsmMemory) and self.kind == "fsm":
             for s in prior.states:
@@ -368,37 +447,39 @@ class EmbeddedReflector:
         elif isinstance(prior, ListMemory) and self.kind == "list":
             out[None] = list(prior.rules)
         elif prior is not None:  # a memory of the other kind: keep its rules, re-homed
+            home = phases[0].phase if self.kind == "fsm" else None
             for ph, r in prior.iter_rules():
-                out.setdefault(ph if self.kind == "fsm" else None, []).append(r)
+                out.setdefault(ph if self.kind == "fsm" and ph else home, []).append(r)
         return out
 
-    def _assemble(self, prior, rules, segs, order) -> Memory:
+    def _assemble(self, prior, rules, phases) -> Memory:
         if self.kind == "list":
             return ListMemory(rules=tuple(r for rs in rules.values() for r in rs))
         states: dict[str, State] = {}
         if isinstance(prior, FsmMemory):
             states = {s.id: s for s in prior.states}
-        for s in segs:
-            states.setdefault(
-                s.phase,
-                State(id=s.phase, description=DESCRIPTIONS.get(s.phase, s.phase.replace("_", " "))),
-            )
-        for a, b in zip(segs, segs[1:], strict=False):
+        for p in phases:
+            states.setdefault(p.phase, State(id=p.phase, description=_describe(p)))
+        for a, b in zip(phases, phases[1:], strict=False):
             st = states[a.phase]
-            if b.phase not in {t.to for t in st.next} and b.phase != a.phase:
+            if b.phase not in {t.to for t in st.next} and b.phase != a.phase and b.first_caption:
                 states[a.phase] = replace(
                     st, next=(*st.next, Transition(to=b.phase, on=b.first_caption))
                 )
         for ph, rs in rules.items():
-            if ph is None:  # rules from a list memory: put them where today's day starts
-                ph = segs[0].phase
+            ph = ph or phases[0].phase
             states[ph] = (
                 replace(states[ph], rules=tuple(rs))
                 if ph in states
                 else State(id=ph, rules=tuple(rs))
             )
-        initial = prior.initial_state if isinstance(prior, FsmMemory) else segs[0].phase
+        initial = prior.initial_state if isinstance(prior, FsmMemory) else phases[0].phase
         return FsmMemory(initial_state=initial, states=tuple(states.values()))
 
-    def _notes_text(self) -> str:
-        return "\n".join(self._notes)
+
+def _describe(p: Phase) -> str:
+    if p.phase == "arriving":
+        return "The person arrives and settles at the desk."
+    if p.phase == "leaving":
+        return "The person gets up and leaves the desk."
+    return f"The person is busy with the {p.obj.replace('_', ' ')}."

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from pam.predictor.frames import to_jpeg
+from pam.vlm.images import to_jpeg
 
 REFLECTOR_FRAMES = 200  # appendix A.2
 

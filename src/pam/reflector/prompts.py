@@ -16,8 +16,9 @@ from pam.memory.catalog import TaskCatalog
 from pam.memory.codec import to_dict
 from pam.memory.model import Memory
 from pam.memory.validate import Issue
-from pam.predictor.prompts import DESK_ENVIRONMENT, data_url, reflow
+from pam.predictor.prompts import desk_environment, reflow
 from pam.reflector.reflection import MemoryKind
+from pam.vlm.images import data_url
 
 _ROLE = (
     "You watch a person's day at their desk and turn it into a procedural memory: the moments "
@@ -67,9 +68,9 @@ _CORE = """- Begin by listing, explicitly, every pick-and-place action the perso
   likely it may seem for home robots at large.
 - Same-object triggers are forbidden. When a trigger shows the person already busy with an
   object (reaching for it, picking it up, pouring it), the rule's action must move a
-  DIFFERENT object. "Person reaches for the milk" cannot start fetching the milk: the person
-  is getting it already and the robot would be late. "Person finishes pouring cereal" can
-  start fetching the milk, since the person is occupied with something else.
+  DIFFERENT object. "Person reaches for the jug" cannot start fetching the jug: the person
+  is getting it already and the robot would be late. "Person finishes pouring from the
+  kettle" can start fetching the jug, since the person is occupied with something else.
 - Once the memory is in use, the person will count on the robot. A trigger such as "the
   person grabs X", "the person goes to get X" or "the person carries X over" may then never
   be seen, because the
@@ -143,10 +144,19 @@ def system_prompt(
     *,
     update: bool,
     catalog: TaskCatalog | None = None,
-    environment: str = DESK_ENVIRONMENT,
+    environment: str | None = None,
 ) -> str:
-    """The reflector's system prompt for building (``update=False``) or updating a memory."""
+    """The reflector's system prompt for building (``update=False``) or updating a memory.
+
+    ``environment`` replaces the Environment block (default: from the catalogue's objects).
+    """
     fsm = kind == "fsm"
+    if environment is None:
+        environment = (
+            desk_environment(catalog)
+            if catalog is not None
+            else "- A single person uses a personal desk for ordinary daily activities."
+        )
     source = "in today's video and summary" if update else "in this video"
     what = (
         "finite-state machine (states, their rules, transitions)"

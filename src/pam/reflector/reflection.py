@@ -1,45 +1,22 @@
-"""The reflector's contract: one day's material in, the next memory (or the prior one) out.
+"""The reflector's contract: one day's observation in, the next memory (or the prior one) out.
 
-At the end of each day the reflector reads the day (frames, a summary of what the person
-and the robot did, the person's feedback) and the memory used that day, and proposes the
-memory for tomorrow (paper section 3.2). On day 1 there is no prior memory: it builds one.
-Whatever goes wrong, the result never holds an invalid memory: it falls back to the prior.
+At the end of each day the reflector reads what was perceived that day (a
+``pam.perception.DayObservation``: frames, scene events, the tracker's scene states, the
+robot's own dispatches and outcomes, the person's feedback) and the memory used that day,
+and proposes the memory for tomorrow (paper section 3.2). On day 1 there is no prior
+memory: it builds one. Whatever goes wrong, the result never holds an invalid memory: it
+falls back to the prior. No reflector ever reads the simulator's truth.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal, Protocol, runtime_checkable
 
 from pam.memory.model import Memory
+from pam.perception import DayObservation
 
 MemoryKind = Literal["fsm", "list"]
-
-
-@dataclass(frozen=True)
-class DayMaterial:
-    """What the reflector is given about one day.
-
-    ``frames`` are the day's 1 fps frames (JPEG bytes or paths), oldest first, each the
-    side-by-side back-camera pair; a backend samples from them. ``summary`` is the ordered
-    account of what the person and the robot did, with times; ``feedback`` the person's
-    words, or ''. ``day_dir`` is the day folder, for backends that read its logs.
-    """
-
-    day: int  # 1-based
-    frames: Sequence[bytes | Path] = ()
-    summary: str = ""
-    feedback: str = ""
-    day_dir: Path | None = None
-    # What System 2 decided that day: (t seconds, catalogue task index) of every tick at
-    # which a task was dispatched (or, on a replayed day, would have been).
-    decisions: Sequence[tuple[float, int]] = ()
-
-    def __post_init__(self) -> None:
-        if self.day < 1:
-            raise ValueError(f"day must be 1 or more, got {self.day}")
 
 
 @dataclass(frozen=True)
@@ -76,6 +53,6 @@ class Reflector(Protocol):
 
     kind: MemoryKind
 
-    def reflect(self, day: DayMaterial, prior: Memory | None) -> Reflection:
+    def reflect(self, day: DayObservation, prior: Memory | None) -> Reflection:
         """The memory for the next day; never raises on a bad model answer."""
         ...

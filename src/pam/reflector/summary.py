@@ -1,43 +1,31 @@
 """The day's summary for the reflector: what the person and the robot each did, in order.
 
-Built from the day's action log (who did what, when) and System 2's decisions. It says
-nothing about routine phases or annotation windows: the reflector must find the phases
-itself, as the paper's reflector does from video.
+Built only from what was perceived (``DayObservation``): the scene events as perception
+worded them, the moves the tracker saw (an object taken out of storage, put back, thrown
+away) and the robot's own dispatches with their outcomes. It says nothing about routine
+phases or annotation windows: the reflector must find the phases itself, as the paper's
+reflector does from video.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from pam.perception import DayObservation
+from pam.reflector.timeline import Timeline
 
-from pam.memory.catalog import TaskCatalog
-from pam.sim.actions import ActionRecord
-
-_VERBS = {
-    "enter": "arrives at the desk",
-    "leave": "leaves the desk",
-    "sit_down": "sits down at the desk",
-    "stand_up": "stands up",
-    "place": "places {o} on the desk",
-    "fetch_from_storage": "fetches {o} from the storage area",
-    "take": "picks up {o}",
-    "pour": "pours {o}",
-    "eat": "eats from {o}",
-    "drink": "drinks from {o}",
-    "use": "uses {o}",
-    "take_pill": "takes a pill from {o}",
-    "wipe": "wipes their mouth with {o}",
-    "type": "types on {o}",
-    "open": "opens {o}",
-    "close": "closes {o}",
-    "set_aside": "sets {o} aside",
-    "put_back": "puts {o} back in the storage area",
-    "throw_away": "throws {o} in the trash can",
+_PLACE = {
+    "storage": "the storage area",
+    "desk": "the desk",
+    "near_person": "the desk next to the person",
+    "trash": "the trash can",
+    "gone": "outside the scene",
+    "hand": "the person's hand",
 }
-_DEST = {
-    "near_person": "next to the person",
-    "storage": "in the storage area",
-    "trash": "in the trash can",
-    "desk": "on the desk",
+_OUTCOME = {
+    "dispatched": "would have done:",  # a replayed day: nothing was carried out
+    "accepted": "started:",
+    "refused": "was refused:",
+    "succeeded": "did:",
+    "failed": "failed:",
 }
 
 
@@ -46,50 +34,37 @@ def clock(t: float) -> str:
     return f"{m:02d}:{s:02d}"
 
 
-def _objects(objs: Sequence[str]) -> str:
-    names = [f"the {o.replace('_', ' ')}" for o in objs]
-    return " into ".join(names[:2]) if len(names) == 2 else ", ".join(names) or "something"
-
-
-def _line(a: ActionRecord) -> str | None:
-    span = f"{clock(a.t_start)}-{clock(a.t_end)}"
-    if a.actor == "robot":
-        what = f"the {a.objects[0].replace('_', ' ')}" if a.objects else "an object"
-        if a.result == "refused":
-            return f"{span} Robot did not take {what}: {a.reason}"
-        return f"{span} Robot picked up {what} and placed it {_DEST.get(a.destination or '', a.destination)}"
-    if a.kind in ("idle", "wait", "skip"):
-        if a.kind == "idle":
-            return None
-        why = f" ({a.reaction})" if a.reaction else ""
-        return f"{span} Person {'waited' if a.kind == 'wait' else 'skipped a step'}{why}"
-    verb = _VERBS.get(a.kind, a.kind.replace("_", " ") + " {o}")
-    text = f"{span} Person " + verb.format(o=_objects(a.objects))
-    if a.reaction:
-        text += f" (because {a.reaction})"
-    return text
-
-
-def day_summary(
-    actions: Sequence[ActionRecord],
-    decisions: Sequence[tuple[float, int]] = (),
-    catalog: TaskCatalog | None = None,
-    *,
-    replayed: bool = False,
-) -> str:
-    """An ordered, timed account of the day. ``replayed``: the robot did not act physically,
-    so its decisions are reported as what it would have done."""
-    lines = [(a.t_start, line) for a in actions if (line := _line(a))]
-    if catalog is not None and decisions:
-        runs: list[tuple[float, float, int]] = []
-        for t, k in sorted(decisions):
-            if runs and runs[-1][2] == k and t - runs[-1][1] <= 1.5:
-                runs[-1] = (runs[-1][0], t, k)
-            else:
-                runs.append((t, t, k))
-        verb = "would have dispatched" if replayed else "dispatched"
-        for t0, t1, k in runs:
-            span = clock(t0) if t0 == t1 else f"{clock(t0)}-{clock(t1)}"
-            lines.append((t0, f"{span} Robot {verb}: {catalog[k].action}"))
+def day_summary(day: DayObservation) -> str:
+    """An ordered, timed account of the day, from perception and the robot's own log."""
+    lines: list[tuple[float, str]] = []
+    seen: set[tuple[int, str]] = set()
+    for e in day.events:
+        key = (round(e.t), e.caption)
+        if key in seen:
+            continue
+        seen.add(key)
+        lines.append((e.t, f"{clock(e.t)} {e.caption}"))
+    timeline = Timeline(day.states)
+    for name in timeline.objects:
+        label = name.replace("_", " ")
+        for m in timeline.moves(name):
+            if m.source == "storage" or m.to in ("storage", "trash"):
+                span = f"{clock(m.start)}-{clock(m.end)}"
+                where = _PLACE.get(m.to, m.to)
+                lines.append(
+                    (m.start, f"{span} Person moved the {label} from {_PLACE[m.source]} to {where}")
+                    if m.source in _PLACE
+                    else (m.start, f"{span} Person moved the {label} to {where}")
+                )
+    runs: list[tuple[float, float, int, str, str]] = []
+    for r in sorted(day.robot, key=lambda r: r.t):
+        if runs and runs[-1][2:4] == (r.task_index, r.outcome) and r.t - runs[-1][1] <= 1.5:
+            runs[-1] = (runs[-1][0], r.t, r.task_index, r.outcome, r.reason)
+        else:
+            runs.append((r.t, r.t, r.task_index, r.outcome, r.reason))
+    for t0, t1, k, outcome, reason in runs:
+        span = clock(t0) if round(t0) == round(t1) else f"{clock(t0)}-{clock(t1)}"
+        why = f" ({reason})" if reason else ""
+        lines.append((t0, f"{span} Robot {_OUTCOME[outcome]} {day.catalog[k].action}{why}"))
     lines.sort(key=lambda x: x[0])
     return "\n".join(text for _, text in lines)

@@ -1,7 +1,7 @@
 """The ``vlm`` reflector: one thinking-enabled call per day, one repair round trip if needed.
 
-The day is downsampled to 200 frames (appendix A.2); the prior memory, the summary and the
-feedback go in the user turn as text. The answer is validated; on errors the model gets
+The day is downsampled to 200 frames (appendix A.2); the prior memory, the summary of what
+was perceived (``pam.reflector.summary``) and the feedback go in the user turn as text. The answer is validated; on errors the model gets
 them back once and answers again; if that answer is invalid too, the prior memory is kept
 and the reflection carries the error.
 """
@@ -14,12 +14,13 @@ import httpx
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
-from pam.predictor.chat import ChatClient, ChatReply, VlmConfig
-from pam.predictor.prompts import DESK_ENVIRONMENT
+from pam.perception import DayObservation
 from pam.reflector.answer import read_memory, split_thinking
 from pam.reflector.frames import REFLECTOR_FRAMES, load_frames
 from pam.reflector.prompts import repair_request, system_prompt, user_content
-from pam.reflector.reflection import DayMaterial, MemoryKind, Reflection
+from pam.reflector.reflection import MemoryKind, Reflection
+from pam.reflector.summary import day_summary
+from pam.vlm.chat import ChatClient, ChatReply, VlmConfig
 
 
 @dataclass
@@ -53,7 +54,7 @@ class VlmReflector:
         n_frames: int = REFLECTOR_FRAMES,
         client: ChatClient | None = None,
         transport: httpx.BaseTransport | None = None,
-        environment: str = DESK_ENVIRONMENT,
+        environment: str | None = None,
     ) -> None:
         if kind not in ("fsm", "list"):
             raise ValueError(f"kind must be 'fsm' or 'list', got {kind!r}")
@@ -72,15 +73,15 @@ class VlmReflector:
             self.kind, update=update, catalog=self.catalog, environment=self._environment
         )
 
-    def build(self, day: DayMaterial) -> Reflection:
+    def build(self, day: DayObservation) -> Reflection:
         """A first memory from one day, with no prior."""
         return self.reflect(day, None)
 
-    def update(self, day: DayMaterial, prior: Memory) -> Reflection:
+    def update(self, day: DayObservation, prior: Memory) -> Reflection:
         """The prior memory revised with the day's video, summary and feedback."""
         return self.reflect(day, prior)
 
-    def reflect(self, day: DayMaterial, prior: Memory | None) -> Reflection:
+    def reflect(self, day: DayObservation, prior: Memory | None) -> Reflection:
         """Build (``prior`` None) or update; the result never holds an invalid memory."""
         if prior is not None and prior.kind != self.kind:
             return Reflection(
@@ -96,7 +97,7 @@ class VlmReflector:
             {"role": "system", "content": self.system_prompt(update=prior is not None)},
             {
                 "role": "user",
-                "content": user_content(day.day, frames, prior, day.summary, day.feedback),
+                "content": user_content(day.day, frames, prior, day_summary(day), day.feedback),
             },
         ]
         tally = _Tally()

@@ -7,36 +7,28 @@ Modules, by what they hold:
 * ``person``   - the seeded, closed-loop behaviour model that plays a day's plan.
 * ``robot``    - ``RobotHand`` (grasp/release, refuses what the person holds) and ``ScriptedArm``.
 * ``desk``     - ``DeskSim``: one day, stepped tick by tick; the API a closed-loop caller uses.
-* ``events``   - scene events, the paraphrase bank, perception noise.
+* ``captions`` - caption banks (how events are worded, as data) and the captioner.
+* ``perception`` - the simulated perception module: event noise, the scene-state tracker.
 * ``annotation`` - per-frame labels and task occurrences from the action log.
 * ``scene``    - the MuJoCo scene (MjSpec, composable at ``robot_mount``), headless rendering.
-* ``dataset``  - day folders (``pam.day/v1``): ``load_day`` and the record types.
-* ``generate`` - writing day folders for N days; the Table-2 report.
+* ``generate`` - writing day folders (``pam.day``) for N days; the Table-2 report.
 * ``contact_sheet`` - a PNG overview of a day.
 
 Importing this package does not import MuJoCo; ``scene`` does.
 """
 
-from pam.sim.annotation import NO_ACT, TaskOccurrence
-from pam.sim.dataset import Day, DayFormatError, FrameLabel, load_day
 from pam.sim.desk import DayResult, DeskSim
-from pam.sim.events import PerceptionNoise, SceneEvent
+from pam.sim.perception import Perception, PerceptionNoise
 from pam.sim.robot import RobotReply
 from pam.sim.routine import Routine, RoutineError, load_routine
 
 __all__ = [
-    "NO_ACT",
-    "Day",
-    "DayFormatError",
     "DayResult",
     "DeskSim",
-    "FrameLabel",
+    "Perception",
     "PerceptionNoise",
     "RobotReply",
     "Routine",
     "RoutineError",
-    "SceneEvent",
-    "TaskOccurrence",
-    "load_day",
     "load_routine",
 ]

@@ -23,57 +23,11 @@ from __future__ import annotations
 
 import bisect
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
+from pam.day.truth import NO_ACT, ActionRecord, TaskOccurrence
 from pam.memory.catalog import TaskCatalog
-from pam.sim.actions import ActionRecord
 from pam.sim.routine import PERSON_KIND_FOR_PLACE, AnnotationRule, EventMatch
-
-NO_ACT = "NO_ACT"
-
-
-@dataclass(frozen=True)
-class TaskOccurrence:
-    """One time a task was appropriate: [appropriate_from, appropriate_until) in seconds.
-
-    ``done_by`` is 'person', 'robot' or None (nobody, e.g. the person left the wipe on the
-    desk); ``person_done`` is when the person completed it themselves (None otherwise).
-    First-fire delay is measured from ``appropriate_from``; a missed prediction defaults to
-    ``person_done`` (or ``appropriate_until`` when the person never did it).
-    """
-
-    task_id: str
-    task_index: int
-    object: str
-    appropriate_from: float
-    appropriate_until: float
-    person_done: float | None
-    done_by: str | None
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "task_id": self.task_id,
-            "task_index": self.task_index,
-            "object": self.object,
-            "appropriate_from": round(self.appropriate_from, 3),
-            "appropriate_until": round(self.appropriate_until, 3),
-            "person_done": None if self.person_done is None else round(self.person_done, 3),
-            "done_by": self.done_by,
-        }
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> TaskOccurrence:
-        pd = data.get("person_done")
-        return cls(
-            task_id=str(data["task_id"]),
-            task_index=int(data["task_index"]),
-            object=str(data["object"]),
-            appropriate_from=float(data["appropriate_from"]),
-            appropriate_until=float(data["appropriate_until"]),
-            person_done=None if pd is None else float(pd),
-            done_by=data.get("done_by"),
-        )
 
 
 class PlaceTimeline:

@@ -48,6 +48,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--late-max", type=float, default=3.0, help="largest delay of a late event, seconds"
     )
     gen.add_argument("--spurious", type=float, default=0.0, help="spurious events per minute")
+    gen.add_argument(
+        "--state-late",
+        type=float,
+        default=0.0,
+        help="probability the tracker sees a change of place, contact or posture late",
+    )
+    gen.add_argument(
+        "--state-late-max", type=float, default=1.5, help="largest such delay, seconds"
+    )
+    gen.add_argument(
+        "--glitches",
+        type=float,
+        default=0.0,
+        help="transient tracker errors per minute (an object at a wrong place, or unseen)",
+    )
+    gen.add_argument(
+        "--captions",
+        default="default",
+        help="caption bank: a shipped name (default) or a pam.captions/v1 file",
+    )
+    gen.add_argument(
+        "--caption-only",
+        action="store_true",
+        help="report events as a plain captioner would: text only, no kind, actor or objects",
+    )
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_generate)
 
@@ -61,8 +86,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--video", default=None, help="also write an MP4 of the day to this path")
     view.set_defaults(func=_view)
 
-    check = sub.add_parser("check", help="validate a routine file and print its days")
-    check.add_argument("routine")
+    check = sub.add_parser(
+        "check", help="validate a routine file (and print its days) or a caption bank"
+    )
+    check.add_argument("routine", help="a routine file or name, or a pam.captions/v1 file")
     check.set_defaults(func=_check)
 
     from pam.sim.trials_cli import register_trials
@@ -80,12 +107,22 @@ def _load(name: str):
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from pam.sim.events import PerceptionNoise
+    from pam.sim.captions import CaptionBankError
     from pam.sim.generate import RenderConfig, format_table, generate
+    from pam.sim.perception import Perception, PerceptionNoise
 
     routine = _load(args.routine)
     try:
-        noise = PerceptionNoise(args.miss, args.late, args.late_max, args.spurious)
+        noise = PerceptionNoise(
+            miss=args.miss,
+            late=args.late,
+            late_max_s=args.late_max,
+            spurious_per_min=args.spurious,
+            state_late=args.state_late,
+            state_late_max_s=args.state_late_max,
+            glitch_per_min=args.glitches,
+        )
+        perception = Perception(noise, args.captions, structured=not args.caption_only)
         render = None if args.no_render else RenderConfig(args.width, args.height)
         summaries = generate(
             routine,
@@ -93,10 +130,12 @@ def _generate(args: argparse.Namespace) -> int:
             args.seed,
             args.out,
             render=render,
-            noise=noise,
+            perception=perception,
             variants=args.variant,
             progress=not args.quiet and sys.stderr.isatty(),
         )
+    except CaptionBankError as exc:
+        raise CliError(str(exc)) from None
     except (ValueError, KeyError) as exc:
         raise CliError(str(exc).strip("'\"")) from None
     print(f"{routine.name}: {len(summaries)} day(s), seed {args.seed}, in {args.out}")
@@ -105,8 +144,8 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
+    from pam.day import DayFormatError
     from pam.sim.contact_sheet import contact_sheet, day_video
-    from pam.sim.dataset import DayFormatError
 
     try:
         print(contact_sheet(args.day, args.out, every=args.every, columns=args.columns))
@@ -118,6 +157,18 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    if _is_caption_bank(args.routine):
+        from pam.sim.captions import CaptionBankError, load_caption_bank
+
+        try:
+            bank = load_caption_bank(args.routine)
+        except CaptionBankError as exc:
+            raise CliError(str(exc)) from None
+        n = sum(len(v) for v in bank.templates.values())
+        print(
+            f"{args.routine}: ok (caption bank {bank.name}, {len(bank.templates)} kinds, {n} templates)"
+        )
+        return EXIT_OK
     routine = _load(args.routine)
     print(
         f"{routine.source}: ok ({routine.name}, catalogue {routine.catalog.name}, "
@@ -129,3 +180,15 @@ def _check(args: argparse.Namespace) -> int:
         tag = " (routine change)" if v.routine_change else ""
         print(f"  {name}: ~{seconds:.0f} s{tag}  {v.description}")
     return EXIT_OK
+
+
+def _is_caption_bank(path: str) -> bool:
+    """Whether ``path`` is a file that says it is a caption bank (format pam.captions/v1)."""
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        head = p.read_text(encoding="utf-8", errors="replace")[:4000] if p.is_file() else ""
+    except OSError:
+        return False
+    return "pam.captions/v1" in head

@@ -1,6 +1,7 @@
 """A contact sheet of a day: a grid of frames with time and label, over a label timeline.
 
-Works on any day folder; a day generated with ``--no-render`` gets the timeline only.
+Works on any day folder; a day generated with ``--no-render`` gets the timeline only, and a
+recorded day without ``truth/`` shows every frame unlabelled (NO_ACT).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from pathlib import Path
 
 from PIL import Image, ImageDraw
 
-from pam.sim.dataset import Day, load_day
+from pam.day import Day, load_day
 
 _PALETTE = [
     (66, 133, 244),
@@ -31,6 +32,13 @@ def label_colours(day: Day) -> dict[str, tuple[int, int, int]]:
     return colours
 
 
+def frame_labels(day: Day) -> list[str]:
+    """Each frame's label from the day's truth; all NO_ACT for a day without one."""
+    if not day.has_truth:
+        return ["NO_ACT"] * day.n_frames
+    return [fl.label for fl in day.truth.labels]
+
+
 def contact_sheet(
     path: str | Path,
     out: str | Path | None = None,
@@ -45,13 +53,14 @@ def contact_sheet(
     day = load_day(path, check_frames=False)
     out = Path(out) if out else day.path / "contact_sheet.png"
     colours = label_colours(day)
+    labels = frame_labels(day)
     thumbs: list[Image.Image] = []
     if day.rendered:
         for i in range(0, day.n_frames, every):
             img = Image.open(day.frame_path(i)).convert("RGB")
             img = img.resize((thumb_width, max(1, round(img.height * thumb_width / img.width))))
             draw = ImageDraw.Draw(img)
-            label = day.labels[i].label
+            label = labels[i]
             draw.rectangle([0, 0, thumb_width, 16], fill=colours[label])
             draw.text((4, 2), f"{i / day.fps:6.1f}s  frame {i}  {label}", fill=(0, 0, 0))
             thumbs.append(img)
@@ -65,12 +74,12 @@ def contact_sheet(
     draw = ImageDraw.Draw(sheet)
     y0 = rows * th + 10
     n = max(1, day.n_frames)
-    for i, fl in enumerate(day.labels):
+    for i, label in enumerate(labels):
         x0, x1 = round(i * width / n), round((i + 1) * width / n)
-        draw.rectangle([x0, y0, max(x0, x1 - 1), y0 + strip_h], fill=colours[fl.label])
+        draw.rectangle([x0, y0, max(x0, x1 - 1), y0 + strip_h], fill=colours[label])
     x = 4
     for label, colour in colours.items():
-        count = sum(1 for fl in day.labels if fl.label == label)
+        count = labels.count(label)
         draw.rectangle([x, y0 + strip_h + 4, x + 12, y0 + strip_h + 16], fill=colour)
         text = f"{label} ({count})"
         draw.text((x + 16, y0 + strip_h + 4), text, fill=(0, 0, 0))
@@ -88,15 +97,14 @@ def day_video(path: str | Path, out: str | Path, *, speed: float = 4.0) -> Path:
     if not day.rendered:
         raise ValueError(f"{day.path}: the day has no frames (generated with --no-render)")
     out = Path(out)
+    labels = frame_labels(day)
     first = Image.open(day.frame_path(0))
     fps = max(1.0, day.fps * speed)
     writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), fps, first.size)
     try:
         for i in range(day.n_frames):
             img = Image.open(day.frame_path(i)).convert("RGB")
-            ImageDraw.Draw(img).text(
-                (4, 2), f"{i / day.fps:6.1f}s {day.labels[i].label}", fill=(0, 0, 0)
-            )
+            ImageDraw.Draw(img).text((4, 2), f"{i / day.fps:6.1f}s {labels[i]}", fill=(0, 0, 0))
             writer.write(cv2.cvtColor(np.asarray(img), cv2.COLOR_RGB2BGR))
     finally:
         writer.release()

@@ -25,10 +25,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from pam.day.truth import ActionRecord
 from pam.memory.catalog import Task
-from pam.sim.actions import ActionRecord
+from pam.perception import SceneEvent, SceneState
 from pam.sim.annotation import PlaceTimeline, TaskOccurrence, frame_labels, occurrences
-from pam.sim.events import AT_START, Captioner, Perceiver, PerceptionNoise, SceneEvent
+from pam.sim.captions import AT_START, Captioner, load_caption_bank
+from pam.sim.perception import EventPerceiver, Perception, StateTracker
 from pam.sim.person import Person
 from pam.sim.robot import RobotHand, RobotReply, ScriptedArm
 from pam.sim.routine import LOCATION_PLACE, DayPlan, Routine
@@ -64,7 +66,7 @@ class DeskSim:
         seed: int | str = 0,
         *,
         day: int = 1,
-        noise: PerceptionNoise | None = None,
+        perception: Perception | None = None,
         fps: float = 1.0,
         record_states: bool = True,
     ) -> None:
@@ -77,20 +79,24 @@ class DeskSim:
         self.actions: list[ActionRecord] = []
         self.true_events: list[SceneEvent] = []
         self.events: list[SceneEvent] = []
-        self.states: list[dict[str, Any]] = []
+        self.states: list[dict[str, Any]] = []  # the true state of every tick
+        self.perceived_states: list[SceneState] = []  # what the tracker reported
+        self.last_seen: SceneState | None = None  # the tracker's latest report
         self.record_states = record_states
         self._changes: list[tuple[float, str, str]] = [
             (0.0, name, rec.place) for name, rec in self.world.objects.items()
         ]
         self._last_places = {name: rec.place for name, rec in self.world.objects.items()}
-        self.captioner = Captioner(self.plan.seed)
-        self.perceiver = Perceiver(
-            noise or PerceptionNoise(),
+        self.perception = perception or Perception()
+        self.captioner = Captioner(
             self.plan.seed,
-            day,
-            tuple(o.name for o in routine.objects),
-            self.captioner,
+            load_caption_bank(self.perception.captions),
+            {o.name: o.aliases for o in routine.objects},
         )
+        self.perceiver = EventPerceiver(
+            self.perception, self.plan.seed, tuple(o.name for o in routine.objects), self.captioner
+        )
+        self.tracker = StateTracker(self.perception.noise, self.plan.seed)
         self.person = Person(self.plan, self.world, self.actions, self._person_event)
         self.hand = RobotHand(self.world, self._robot_event)
         self.arm = ScriptedArm(
@@ -120,8 +126,12 @@ class DeskSim:
         self.person.update()
         self.arm.update()
         self._track_places()
+        truth = w.snapshot(self.day)
+        seen = self.tracker.observe(truth, 1.0 / w.tick_hz)
         if self.record_states:
-            self.states.append(w.snapshot(self.day))
+            self.states.append(truth)
+            self.perceived_states.append(seen)
+        self.last_seen = seen
         released = self.perceiver.release(w.time, 1.0 / w.tick_hz)
         self.events.extend(released)
         if w.tick % self._ticks_per_frame == 0 and self.on_frame is not None:
@@ -144,7 +154,7 @@ class DeskSim:
         return self.result()
 
     def state(self) -> dict[str, Any]:
-        """The scene state now (a state.jsonl record: person, every object's place and pose)."""
+        """The true scene state now (a truth/state.jsonl record), for the simulator's own use."""
         return self.world.snapshot(self.day)
 
     @property
@@ -209,7 +219,7 @@ class DeskSim:
                 self._changes.append((t, name, rec.place))
 
     def _event(self, kind: str, actor: str, objects: tuple[str, ...], caption: str) -> None:
-        event = SceneEvent(self.day, self.world.time, caption, kind, actor, objects)
+        event = SceneEvent(self.world.time, caption, kind, actor, objects)
         self.true_events.append(event)
         self.perceiver.observe(event)
 

@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import io
 import json
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from pam.day import DayWriter, perceived_meta, write_perceived, write_truth
+from pam.day.format import FRAME_PATTERN, VIEWS
+from pam.day.writer import sha256_text
 from pam.sim.annotation import label_counts
-from pam.sim.dataset import DAY_FORMAT, FRAME_PATTERN, VIEWS, jsonl, labels_csv, sha256_text
 from pam.sim.desk import DayResult, DeskSim
-from pam.sim.events import PerceptionNoise
+from pam.sim.perception import Perception
 from pam.sim.routine import Routine, load_routine
 
 
@@ -48,43 +49,6 @@ class DaySummary:
     frames: int
     counts: dict[str, int]
     occurrences: int
-
-
-def day_meta(
-    routine: Routine,
-    result: DayResult,
-    seed: int,
-    noise: PerceptionNoise,
-    render: RenderConfig | None,
-) -> dict:
-    """meta.json of a simulated day (no wall-clock fields: same seed, same bytes)."""
-    variant = routine.variants[result.plan.variant]
-    return {
-        "format": DAY_FORMAT,
-        "source": "sim",
-        "routine": routine.name,
-        "routine_sha256": sha256_text(json.dumps(routine.raw, sort_keys=True, default=str)),
-        "day": result.day,
-        "seed": seed,
-        "day_seed": result.plan.seed,
-        "variant": variant.name,
-        "variant_description": variant.description,
-        "routine_change": variant.routine_change,
-        "fps": result.fps,
-        "tick_hz": routine.tick_hz,
-        "frames": result.n_frames,
-        "duration_s": round(result.end_time, 3),
-        "rendered": render is not None,
-        "views": list(VIEWS) if render is not None else [],
-        "width": render.width if render else None,
-        "height": render.height if render else None,
-        "frame_pattern": FRAME_PATTERN,
-        "noise": noise.to_json(),
-        "catalog": routine.catalog.to_dict(),
-        "labels": routine.catalog.labels,
-        "label_counts": label_counts(result.labels, routine.catalog),
-        "occurrences": [o.to_json() for o in result.occurrences],
-    }
 
 
 class _FrameWriter:
@@ -125,20 +89,44 @@ def write_logs(
     sim: DeskSim,
     result: DayResult,
     seed: int,
-    noise: PerceptionNoise,
     render: RenderConfig | None = None,
 ) -> dict:
-    """Write a finished day's logs and meta.json into ``folder``; returns the meta.
+    """Write a finished day's perceived part and its truth into ``folder``; returns meta.json.
 
     ``generate_day`` uses it for days the person lives alone; a closed-loop run (a robot
     acting through ``sim.pick_place``) uses it to save its day in the same format.
     """
-    (folder / "labels.csv").write_text(labels_csv(result.labels, result.fps))
-    (folder / "events.jsonl").write_text(jsonl([e.to_json() for e in result.events]))
-    (folder / "actions.jsonl").write_text(jsonl([a.to_json() for a in result.actions]))
-    (folder / "state.jsonl").write_text(jsonl(sim.states))
-    meta = day_meta(routine, result, seed, noise, render)
-    (folder / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
+    meta = perceived_meta(
+        source="sim",
+        routine=routine.name,
+        day=result.day,
+        fps=result.fps,
+        frames=result.n_frames,
+        catalog=routine.catalog,
+        size=(render.width, render.height) if render is not None else None,
+        perception=sim.perception.to_json(),
+        tick_hz=routine.tick_hz,
+    )
+    write_perceived(folder, meta, result.events, sim.perceived_states)
+    variant = routine.variants[result.plan.variant]
+    write_truth(
+        folder,
+        day=result.day,
+        fps=result.fps,
+        labels=result.labels,
+        occurrences=result.occurrences,
+        label_counts=label_counts(result.labels, routine.catalog),
+        class_names=routine.catalog.labels,
+        actions=result.actions,
+        states=sim.states,
+        events=result.true_events,
+        routine_sha256=sha256_text(json.dumps(routine.raw, sort_keys=True, default=str)),
+        seed=seed,
+        day_seed=result.plan.seed,
+        variant=variant.name,
+        variant_description=variant.description,
+        routine_change=variant.routine_change,
+    )
     return meta
 
 
@@ -149,18 +137,12 @@ def generate_day(
     out: Path,
     *,
     render: RenderConfig | None = None,
-    noise: PerceptionNoise | None = None,
+    perception: Perception | None = None,
     variant: str | None = None,
     on_frame: Callable[[], None] | None = None,
 ) -> DaySummary:
     """Simulate one day (no robot) and write its folder ``out/day_NN``."""
-    noise = noise or PerceptionNoise()
-    final = out / f"day_{day:02d}"
-    tmp = out / f".day_{day:02d}.partial"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
-    sim = DeskSim(routine, variant, seed, day=day, noise=noise)
+    sim = DeskSim(routine, variant, seed, day=day, perception=perception)
     writer: _FrameWriter | None = None
 
     def frame(s: DeskSim) -> None:
@@ -170,7 +152,8 @@ def generate_day(
             on_frame()
 
     sim.on_frame = frame
-    try:
+    days = DayWriter(out, day)
+    with days as tmp:
         try:
             if render is not None:
                 writer = _FrameWriter(routine, tmp, render)
@@ -178,19 +161,13 @@ def generate_day(
         finally:
             if writer is not None:
                 writer.close()
-        meta = write_logs(tmp, routine, sim, result, seed, noise, render)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)  # never leave half a day behind
-        raise
-    if final.exists():
-        shutil.rmtree(final)
-    tmp.rename(final)
+        write_logs(tmp, routine, sim, result, seed, render)
     return DaySummary(
         day,
         result.plan.variant,
-        final,
+        days.final,
         result.n_frames,
-        meta["label_counts"],
+        label_counts(result.labels, routine.catalog),
         len(result.occurrences),
     )
 
@@ -202,7 +179,7 @@ def generate(
     out: str | Path,
     *,
     render: RenderConfig | None = None,
-    noise: PerceptionNoise | None = None,
+    perception: Perception | None = None,
     variants: list[str] | None = None,
     progress: bool = False,
 ) -> list[DaySummary]:
@@ -244,7 +221,7 @@ def generate(
                     seed,
                     out,
                     render=render,
-                    noise=noise,
+                    perception=perception,
                     variant=v,
                     on_frame=(lambda b=tick: b(1)) if tick else None,
                 )

@@ -20,7 +20,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pam.sim.actions import ActionRecord
+from pam.day.truth import ActionRecord
 from pam.sim.layout import TRASH_CENTRE, TRASH_HEIGHT, Vec3
 from pam.sim.routine import DayPlan, PlannedStep, Step
 from pam.sim.world import ON_DESK, World

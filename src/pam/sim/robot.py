@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pam.sim.actions import ActionRecord
+from pam.day.truth import ActionRecord
 from pam.sim.layout import GRIPPER_HOME, Vec3
 from pam.sim.world import World
 

@@ -22,7 +22,7 @@ import yaml
 
 from pam.memory.action import normalize_object
 from pam.memory.catalog import Task, TaskCatalog
-from pam.sim.schema import SchemaIssue, SchemaValidator
+from pam.schema import SchemaIssue, SchemaValidator
 
 ROUTINES_DIR = Path(__file__).resolve().parent.parent / "data" / "routines"
 SCHEMA_PATH = ROUTINES_DIR / "routine.schema.json"

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from pam.memory.catalog import TaskCatalog, builtin_catalog
+from pam.schema import SchemaIssue
 from pam.sim.routine import (
     ACTION_KINDS,
     LOCATION_PLACE,
@@ -27,7 +28,6 @@ from pam.sim.routine import (
     did_you_mean,
     match_task_object,
 )
-from pam.sim.schema import SchemaIssue
 
 
 class RoutineValidator:

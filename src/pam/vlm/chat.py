@@ -2,7 +2,7 @@
 
 Shared by the VLM predictor and the VLM reflector. ``ChatClient.complete`` never raises:
 transport and protocol failures come back as ``ChatReply.error`` ("<kind>: <detail>", the
-kinds of ``pam.predictor.answer.ERROR_KINDS``). One retry with backoff covers connection
+kinds of ``pam.vlm.errors.ERROR_KINDS``). One retry with backoff covers connection
 errors, timeouts and 5xx; a 400 on a request that carried ``response_format`` is retried
 once without it, and if that succeeds the client stops sending it (the server does not
 support it).

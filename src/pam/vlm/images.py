@@ -1,4 +1,4 @@
-"""Frames as the VLM sees them: the two back cameras side by side, one JPEG per second.
+"""Images for the VLM: the two back cameras side by side, JPEG re-encoding, data URLs.
 
 The paper's predictor and reflector both read the horizontal concatenation of the left and
 right back cameras (appendix A.2); the wrist camera is never shown to System 2.
@@ -6,6 +6,7 @@ right back cameras (appendix A.2); the wrist camera is never shown to System 2.
 
 from __future__ import annotations
 
+import base64
 import io
 
 
@@ -45,3 +46,8 @@ def to_jpeg(data: bytes, *, quality: int = 85) -> bytes:
     out = io.BytesIO()
     rgb.save(out, format="JPEG", quality=quality)
     return out.getvalue()
+
+
+def data_url(jpeg: bytes) -> str:
+    """A JPEG as a data URL, the form OpenAI-compatible servers accept for an image."""
+    return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")

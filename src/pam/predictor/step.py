@@ -1,0 +1,68 @@
+"""One decision step: window -> backend -> hard safety rules -> decision.
+
+The live loop (``pam.predictor.loop``), the evaluation, ``pam predict`` and the benchmarks
+all decide through ``decide``, so a number measured offline is the number the service
+would have produced on the same inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pam.memory.catalog import NO_ACT
+from pam.perception import Observation
+from pam.predictor.prediction import Prediction, TaskPredictor
+from pam.predictor.safety import SafetyFilter, SceneFacts
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What one tick decided, before anything is sent to System 1."""
+
+    t: float
+    prediction: Prediction
+    dispatch: bool  # a task may go to System 1 (False for NO_ACT and when all were vetoed)
+    veto: str | None  # why a hard rule blocked the predicted task
+    fsm_state: str | None  # the phase a memory backend believes the person is in
+    chosen: int = (
+        NO_ACT  # the task that may go: the predicted one, or the first allowed alternative
+    )
+
+    @property
+    def task_index(self) -> int:
+        """The task System 1 gets, or NO_ACT when none may go."""
+        return self.chosen if self.dispatch else NO_ACT
+
+
+def decide(
+    predictor: TaskPredictor,
+    safety: SafetyFilter,
+    window: Observation,
+    *,
+    running_task: int | None = None,
+) -> Decision:
+    """The decision for ``window``: the backend's prediction under the hard safety rules.
+
+    ``running_task`` is the catalogue index of the task System 1 is carrying out (it is
+    not dispatched again). The facts the rules check come from the window's perceived
+    scene state only. When they veto the predicted task, the first of the prediction's
+    ``alternatives`` that they allow is chosen instead.
+    """
+    prediction = predictor.predict(window)
+    facts = SceneFacts.of(window.state, running_task)
+    checked = safety.check(prediction, facts)
+    chosen = prediction.task_index
+    if not checked.dispatch and checked.veto is not None:
+        # The best task is vetoed: the next one the backend found due may go instead.
+        chosen = next(
+            (k for k in prediction.alternatives if k != chosen and safety.veto(k, facts) is None),
+            NO_ACT,
+        )
+    return Decision(
+        t=window.t,
+        prediction=prediction,
+        dispatch=checked.dispatch or chosen != NO_ACT,
+        veto=checked.veto,
+        fsm_state=getattr(predictor, "state", None),
+        chosen=chosen if (checked.dispatch or chosen != NO_ACT) else NO_ACT,
+    )
