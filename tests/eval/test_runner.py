@@ -1,10 +1,12 @@
 """The multi-day protocol on generated days: records, the memory chain in the store, resume."""
 
 import json
+from pathlib import Path
 
 import pytest
 
 from pam.cli.main import main
+from pam.day import load_day
 from pam.eval.conditions import MAIN, parse_conditions
 from pam.eval.datasets import generated_chain
 from pam.eval.runner import Evaluation, default_predictor
@@ -110,3 +112,33 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
         == 2
     )
     assert "unknown condition" in capsys.readouterr().err
+
+
+def test_cli_compares_caption_banks_and_captions_alone(tmp_path, capsys):
+    heldout = next((Path(__file__).parents[1] / "data" / "heldout").glob("captions_*.yaml"))
+    argv = ["eval", "--routine", "scenario_b", "--days", "2", "--seeds", "1",
+            "--conditions", "fsm", "--captions", f"default,{heldout}",
+            "--compare-caption-only", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    exps = {r["experiment"] for r in doc["records"]}
+    name = next(e for e in exps if e.startswith("wording:")).split(":", 1)[1]
+    assert exps == {"main", f"wording:{name}", "caption_only:default", f"caption_only:{name}"}
+    perception = doc["config"]["perception"]
+    assert perception[f"caption_only:{name}"] == {
+        **perception[f"wording:{name}"],
+        "structured": False,
+    }
+    # Each way of perceiving has its own days: the captions differ, the truth does not.
+    root = tmp_path / "days" / "scenario_b"
+    shipped, other = (load_day(root / v / "seed_0" / "days" / "day_01") for v in ("default", name))
+    assert {e.caption for e in shipped.events} != {e.caption for e in other.events}
+    assert shipped.truth.labels == other.truth.labels
+    report = (tmp_path / "report.md").read_text()
+    assert "## Perception" in report and "captions alone" in report
+    assert f"worded by `{name}`" in report and "fsm learns" in report
+    # Several banks need generated days.
+    capsys.readouterr()
+    bad = ["eval", "--days-dir", str(tmp_path), "--captions", f"default,{heldout}",
+           "--out", str(tmp_path / "x")]  # fmt: skip
+    assert main(bad) == 2 and "need --routine" in capsys.readouterr().err

@@ -22,14 +22,26 @@ trigger = st.lists(cue, min_size=1, max_size=4).map(" or ".join)
 action = st.builds(
     lambda w, loc: f"Pick up the {w} and place it {loc}.", _words, st.sampled_from(LOCATIONS)
 )
+signature = st.lists(
+    st.sampled_from(["jug:hand>near_person", "jug:touch+", "hold:jug", "posture>seated"]),
+    max_size=3,
+    unique=True,
+).map(lambda xs: tuple(sorted(xs)))
 provenance = st.builds(
-    lambda day, a, b, r: Provenance(
-        day=day, t_start_s=float(min(a, b)), t_end_s=float(max(a, b)), reflection=r
+    lambda day, a, b, r, c, sig: Provenance(
+        day=day,
+        t_start_s=float(min(a, b)),
+        t_end_s=float(max(a, b)),
+        reflection=r,
+        cue=c,
+        signature=sig,
     ),
     st.integers(1, 30),
     st.integers(0, 300),
     st.integers(0, 300),
     st.sampled_from(["", "day2-fsm"]),
+    st.sampled_from(["", "Person pours the jug"]),
+    signature,
 )
 meta = st.builds(
     lambda p, f, u: RuleMeta(provenance=tuple(p), times_fired=f, times_undone=u),
@@ -53,7 +65,9 @@ def fsm_memory(draw) -> FsmMemory:
                 id=sid,
                 description=draw(text),
                 rules=tuple(draw(st.lists(rule, max_size=3))),
-                next=tuple(Transition(to=t, on=draw(cue)) for t in targets),
+                next=tuple(
+                    Transition(to=t, on=draw(cue), meta=draw(st.none() | meta)) for t in targets
+                ),
             )
         )
     return FsmMemory(initial_state=draw(st.sampled_from(ids)), states=tuple(states))

@@ -160,3 +160,26 @@ def test_clauses_and_broadening_keep_old_cues():
     assert r2.with_clause("person enters the room.") is r2  # same cue, nothing added
     with pytest.raises(ValueError):
         r.with_clause("  ")
+
+
+@settings(max_examples=100, deadline=None)
+@given(memory)
+def test_protobuf_round_trip_keeps_provenance_and_transition_meta(mem):
+    from pam.memory.wire import from_proto, to_proto
+
+    assert from_proto(to_proto(mem)) == mem
+
+
+def test_provenance_signature_is_validated():
+    data = {
+        "rules": [
+            {
+                "trigger": "Person pours the jug",
+                "action": "Pick up the jug and place it next to the person.",
+                "meta": {"provenance": [{"day": 1, "cue": 3, "signature": "jug:touch+"}]},
+            }
+        ]
+    }
+    errors = [str(e) for e in validate(data).errors]
+    assert any("provenance[0].cue: expected a string" in e for e in errors)
+    assert any("provenance[0].signature: expected a list of short strings" in e for e in errors)

@@ -111,7 +111,7 @@ def _state(t, *, holding=(), **objects):
     )
 
 
-NO_SETTLE = LitConfig(settle_s=0.0)
+NO_SETTLE = LitConfig(settle_s=0.0, jump_settle_s=0.0)
 
 
 def test_bring_task_only_after_a_premature_put_away():
@@ -146,10 +146,14 @@ def test_a_momentary_glitch_does_not_move_the_graph():
     assert p.progress["bowl"].stage == "brought_out"
     p.predict(Observation(t=0.3, state=_state(0.3, bowl=("near_person", ""))))
     assert p.progress["bowl"].stage == "brought_out"
+    # A two-second jump to storage that nothing carried is not believed either.
+    for k in range(4, 24):
+        p.predict(Observation(t=k / 10, state=_state(k / 10, bowl=("storage", ""))))
+    assert p.progress["bowl"].stage == "brought_out"
 
 
 def test_spent_state_shortens_the_stall_and_prefers_the_trash():
-    p = LitPredictor(CAT, LitConfig(stall_s=5, stall_near_s=50, settle_s=0.0))
+    p = LitPredictor(CAT, LitConfig(stall_s=5, stall_near_s=50, settle_s=0.0, jump_settle_s=0.0))
     p.predict(Observation(t=0, state=_state(0, wet_wipe=("desk", "fresh"))))
     p.predict(
         Observation(t=0.5, state=_state(0.5, wet_wipe=("hand", "fresh"), holding=["wet_wipe"]))

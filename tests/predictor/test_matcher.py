@@ -268,3 +268,26 @@ def _report() -> None:
 
 if __name__ == "__main__":
     _report()
+
+
+def test_a_recorded_signature_recognises_other_words_and_tells_objects_apart(embedder):
+    from pam.memory import Provenance, RuleMeta
+    from pam.predictor.matcher import SIGNATURE_GAIN, with_signature
+
+    seen = ("bowl:touch+", "hold:jug")
+    meta = RuleMeta(provenance=(Provenance(1, 10.0, 20.0, cue="Pouring", signature=seen),))
+    memory = ListMemory(
+        rules=(Rule("Pouring", "Pick up the milk and place it next to the person.", meta=meta),)
+    )
+    matcher = TriggerMatcher(memory, embedder=embedder, vocab=VOCAB)
+    assert matcher.has_signatures
+    caption = [SceneEvent(3.0, "The occupant tips the jug so that it flows into the bowl")]
+    plain = matcher.match_rules(caption)[0].score
+    same = matcher.match_rules(caption, [frozenset(seen)])[0].score
+    assert plain < same <= DEFAULT_THRESHOLD + SIGNATURE_GAIN
+    assert same >= DEFAULT_THRESHOLD  # an ordinary match, whatever the words
+    # The same words while another object is in hand: not the moment the cue was about.
+    other = frozenset({"bowl:touch+", "hold:kettle"})
+    assert matcher.match_rules([SceneEvent(3.0, "Pouring")], [other])[0].score == VETOED
+    # Unrelated words get no help from a signature.
+    assert with_signature(0.1, frozenset(seen), frozenset(seen)) == 0.1

@@ -18,8 +18,8 @@ from pam.memory import (
     validate,
 )
 from pam.perception import RobotOutcome
+from pam.perception.timeline import Timeline
 from pam.reflector.embedded import EmbeddedReflector
-from pam.reflector.timeline import Timeline
 from pam.sim.desk import DeskSim
 from pam.sim.generate import generate_day, write_logs
 from pam.sim.perception import REALISTIC_NOISE, Perception
@@ -215,3 +215,15 @@ def test_timeline_settles_glitches_and_splits_holds():
     transport, use = tl.split(move)
     assert transport == (1.0, 6.0) and use == (6.0, 12.0)
     assert [(a.name, a.start) for a in tl.activities()] == [("jug", 6.0)]
+
+
+def test_every_cue_records_its_words_and_what_changed(day1, fsm_reflector):
+    m = fsm_reflector.reflect(day1.observation(), None).memory
+    for _, rule in m.iter_rules():
+        recorded = {p.cue for p in rule.meta.provenance}
+        assert set(rule.clauses) <= recorded
+        assert any(p.signature for p in rule.meta.provenance)
+    for s in m.states:
+        for t in s.next:
+            (p,) = t.meta.provenance
+            assert p.cue == t.on and p.signature  # the moment the next phase began

@@ -88,14 +88,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--captions",
         default="default",
-        help="caption bank the simulated perception words events with: a shipped name "
-        "(default) or a pam.captions/v1 file (generated days only)",
+        help="caption bank(s) the simulated perception words events with: a shipped name "
+        "(default) or a pam.captions/v1 file; a comma-separated list runs every condition "
+        "again per further bank, as experiment 'wording:<bank>' (generated days only)",
     )
     p.add_argument(
         "--caption-only",
         action="store_true",
         help="events as a plain captioner reports them: text only, no kind, actor or objects "
         "(generated days only)",
+    )
+    p.add_argument(
+        "--compare-caption-only",
+        action="store_true",
+        help="also run every bank's days with caption-only events, as experiment "
+        "'caption_only:<bank>'; report.md then compares them (generated days only)",
     )
     p.add_argument(
         "--render",
@@ -153,11 +160,14 @@ def run(args: argparse.Namespace) -> int:
     }
     try:
         noise = replace(EVAL_NOISE, **{k: v for k, v in given.items() if v is not None})
-        perception = Perception(noise, args.captions, structured=not args.caption_only)
+        variants = perception_variants(
+            noise, args.captions, args.caption_only, args.compare_caption_only
+        )
     except CaptionBankError as exc:
         raise CliError(f"--captions: {exc}") from None
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    perception = variants[0][1]
     needs_frames = backend == "vlm" or "event_driven" in names
     render = _render(args, needs_frames)
     try:
@@ -166,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
     except (RoutineError, FileNotFoundError, KeyError) as exc:
         raise CliError(str(exc)) from None
 
+    if routine is None and len(variants) > 1:
+        raise CliError("several caption banks, or --compare-caption-only, need --routine")
     recorded = None
     if routine is None:  # read and check every day before anything is written
         try:
@@ -178,12 +190,11 @@ def run(args: argparse.Namespace) -> int:
     predictor, reflector = _backends(args, backend)
     from pam.eval.runner import Evaluation
 
-    def chains_for(r, seed: int):
+    def chains_for(r, seed: int, seen: Perception = perception):
         if r is None:
             return recorded
-        return generated_chain(
-            r, args.days, seed, out / "days" / r.name, perception=perception, render=render
-        )
+        root = out / "days" / r.name / variant_slug(seen)
+        return generated_chain(r, args.days, seed, root, perception=seen, render=render)
 
     n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
     if routine is None and args.seeds > 1 and backend == "embedded":
@@ -192,23 +203,31 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     conds = [MAIN[n] for n in names]
-    total = n_seeds * args.days * (len(conds) + (5 if source is not None else 0))
+    total = n_seeds * args.days * (len(conds) * len(variants) + (5 if source is not None else 0))
     bar = _progress(total, args.quiet)
     start = time.perf_counter()
     frames = needs_frames
     try:
-        main = Evaluation(out, store, predictor, reflector, progress=bar.update)
+        runs = [
+            (
+                Evaluation(out, store, predictor, reflector, experiment=exp, progress=bar.update),
+                seen,
+            )
+            for exp, seen in variants
+        ]
         for seed in range(n_seeds):
+            for run_, seen in runs:
+                chain = chains_for(routine, seed, seen)
+                for cond in conds:
+                    bar.set_description(f"seed {seed} {run_.experiment} {cond.name}")
+                    run_.run_chain(
+                        cond,
+                        seed,
+                        chain.training,
+                        chain.days,
+                        frames=frames and cond.predictor == "event_driven" or backend == "vlm",
+                    )
             chain = chains_for(routine, seed)
-            for cond in conds:
-                bar.set_description(f"seed {seed} {cond.name}")
-                main.run_chain(
-                    cond,
-                    seed,
-                    chain.training,
-                    chain.days,
-                    frames=frames and cond.predictor == "event_driven" or backend == "vlm",
-                )
             if source is not None:
                 src_chain = chains_for(source, seed)
                 pre = Evaluation(
@@ -237,7 +256,38 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         store.close()
-    return _write(out, args, backend, perception, render, time.perf_counter() - start)
+    return _write(out, args, backend, variants, render, time.perf_counter() - start)
+
+
+def perception_variants(
+    noise, captions: str, caption_only: bool, compare: bool
+) -> list[tuple[str, object]]:
+    """(experiment, Perception) for every way the days are perceived: the first caption
+    bank is the main experiment; each further bank is 'wording:<bank>'; with ``compare``,
+    each bank again with caption-only events, 'caption_only:<bank>'."""
+    from pam.sim.captions import load_caption_bank
+    from pam.sim.perception import Perception
+
+    banks = [b.strip() for b in captions.split(",") if b.strip()] or ["default"]
+    out: list[tuple[str, object]] = []
+    for i, bank in enumerate(banks):
+        seen = Perception(noise, bank, structured=not caption_only)
+        name = load_caption_bank(bank).name
+        out.append(("main" if i == 0 else f"wording:{name}", seen))
+    if compare and not caption_only:
+        for bank in banks:
+            name = load_caption_bank(bank).name
+            out.append((f"caption_only:{name}", Perception(noise, bank, structured=False)))
+    names = [e for e, _ in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"--captions: two banks share a name ({', '.join(names)})")
+    return out
+
+
+def variant_slug(perception) -> str:
+    """The folder a perception variant's generated days live in."""
+    name = perception.to_json()["captions"]
+    return f"{name}{'' if perception.structured else '-caption-only'}"
 
 
 def _store(args, out: Path):
@@ -288,7 +338,7 @@ def _progress(total: int, quiet: bool):
     return tqdm(total=total, unit="day", file=sys.stderr, dynamic_ncols=True)
 
 
-def _write(out: Path, args, backend: str, perception, render, wall_s: float) -> int:
+def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> int:
     from pam.eval.aggregate import metrics_document
 
     records = [
@@ -305,9 +355,10 @@ def _write(out: Path, args, backend: str, perception, render, wall_s: float) -> 
         "transfer_from": args.transfer_from,
         "backend": backend,
         "vlm_model": args.vlm_model if backend == "vlm" else None,
-        "noise": perception.noise.to_json(),
-        "captions": perception.to_json()["captions"],
-        "caption_only": not perception.structured,
+        "noise": variants[0][1].noise.to_json(),
+        "captions": variants[0][1].to_json()["captions"],
+        "caption_only": not variants[0][1].structured,
+        "perception": {exp: seen.to_json() for exp, seen in variants},
         "render": None if render is None else f"{render.width}x{render.height}",
         "wall_s": round(wall_s, 2),
     }

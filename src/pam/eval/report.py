@@ -181,6 +181,116 @@ def _memory_md(records: Sequence[dict[str, Any]], experiment: str, scenario: str
     return out
 
 
+# --- perception robustness ----------------------------------------------------------
+
+WORDING_TOLERANCE = 0.05  # another caption bank: each memory condition's mean F1 within this
+MEMORY_CONDITIONS = ("list", "fsm", "fsm_frozen")
+CAPTION_ONLY_TOLERANCE = 0.10  # captions alone: FSM mean F1 within this of structured events
+
+
+def is_perception_variant(experiment: str) -> bool:
+    return experiment == "main" or experiment.startswith(("wording:", "caption_only:"))
+
+
+def mean_f1(aggregates: Sequence[dict[str, Any]], experiment: str, condition: str) -> float | None:
+    """A condition's F1 averaged over the days (each day already a mean over seeds)."""
+    vals = [
+        a["f1_mean"]
+        for a in aggregates
+        if a["experiment"] == experiment
+        and a["condition"] == condition
+        and a.get("f1_mean") is not None
+    ]
+    return sum(vals) / len(vals) if vals else None
+
+
+def _day_f1(aggregates, experiment: str, condition: str, day: int) -> float | None:
+    return next(
+        (
+            a["f1_mean"]
+            for a in aggregates
+            if a["experiment"] == experiment and a["condition"] == condition and a["day"] == day
+        ),
+        None,
+    )
+
+
+def perception_checks(aggregates: Sequence[dict[str, Any]], config: dict) -> list[str]:
+    """One line per check of System 2's robustness to how the days were perceived."""
+    exps = sorted({a["experiment"] for a in aggregates if is_perception_variant(a["experiment"])})
+    conds = sorted({a["condition"] for a in aggregates if a["experiment"] == "main"})
+    banks = {e: (config.get("perception") or {}).get(e, {}).get("captions") for e in exps}
+    lines = []
+
+    def verdict(ok: bool) -> str:
+        return "**HOLDS**" if ok else "**DOES NOT HOLD**"
+
+    for exp in (e for e in exps if e.startswith("wording:")):
+        for cond in (c for c in conds if c in MEMORY_CONDITIONS):
+            a, b = mean_f1(aggregates, "main", cond), mean_f1(aggregates, exp, cond)
+            if a is None or b is None:
+                continue
+            ok = abs(a - b) <= WORDING_TOLERANCE
+            lines.append(
+                f"- {verdict(ok)} - {cond}: mean F1 {b:.3f} worded by `{exp[8:]}`, {a:.3f} by "
+                f"`{banks.get('main')}` (|delta| {abs(a - b):.3f}, allowed {WORDING_TOLERANCE})"
+            )
+    for exp in (e for e in exps if e.startswith("caption_only:")):
+        bank = exp.split(":", 1)[1]
+        structured = "main" if banks.get("main") == bank else f"wording:{bank}"
+        a, b = mean_f1(aggregates, structured, "fsm"), mean_f1(aggregates, exp, "fsm")
+        if a is None or b is None:
+            continue
+        ok = abs(a - b) <= CAPTION_ONLY_TOLERANCE
+        lines.append(
+            f"- {verdict(ok)} - fsm, captions alone (`{bank}`): mean F1 {b:.3f} against "
+            f"{a:.3f} with the structured fields (|delta| {abs(a - b):.3f}, allowed "
+            f"{CAPTION_ONLY_TOLERANCE})"
+        )
+    for exp in exps:
+        days = sorted({a["day"] for a in aggregates if a["experiment"] == exp})
+        first, last = (_day_f1(aggregates, exp, "fsm", d) for d in (days[0], days[-1]))
+        if first is None or last is None or len(days) < 2:
+            continue
+        lines.append(
+            f"- {verdict(last > first)} - fsm learns ({exp}): day-{days[-1]} F1 {last:.3f} "
+            f"above day-{days[0]} F1 {first:.3f}"
+        )
+    return lines
+
+
+def _perception_md(aggregates: Sequence[dict[str, Any]], config: dict) -> list[str]:
+    exps = [e for e in sorted({a["experiment"] for a in aggregates}) if is_perception_variant(e)]
+    exps.sort(key=lambda e: (e != "main", e))
+    perception = config.get("perception") or {}
+    out = ["## Perception", ""]
+    for exp in exps:
+        p = perception.get(exp) or {}
+        how = "structured events" if p.get("structured", True) else "captions alone"
+        out.append(f"- `{exp}`: caption bank `{p.get('captions', '?')}`, {how}")
+    noise = (perception.get("main") or {}).get("noise") or config.get("noise")
+    if noise:
+        out.append(f"- perception noise: `{json.dumps(noise, sort_keys=True)}`")
+    out.append("")
+    if len(exps) < 2:
+        return out
+    conds = sorted({a["condition"] for a in aggregates if a["experiment"] == "main"})
+    out += [
+        "Mean F1 on the tasks over the days (each day a mean over seeds), per way of perceiving:",
+        "",
+        "| condition | " + " | ".join(f"`{e}`" for e in exps) + " |",
+        "|---|" + "---|" * len(exps),
+    ]
+    for cond in conds:
+        cells = []
+        for e in exps:
+            v = mean_f1(aggregates, e, cond)
+            cells.append("n/a" if v is None else f"{v:.3f}")
+        out.append(f"| {cond} | " + " | ".join(cells) + " |")
+    out += ["", "Checks:", "", *perception_checks(aggregates, config), ""]
+    return out
+
+
 # --- the report ----------------------------------------------------------------------
 
 
@@ -210,6 +320,7 @@ def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
     md += ["", "## Run configuration", ""]
     config = metrics.get("config") or {}
     md += ["```json", json.dumps(config, indent=2, sort_keys=True, default=str), "```", ""]
+    md += _perception_md(aggregates, config)
     md += _findings_md(findings)
 
     transfer_done = False

@@ -47,6 +47,8 @@ def _meta_from(data: Mapping | None) -> RuleMeta | None:
             t_start_s=float(p.get("t_start_s", 0.0)),
             t_end_s=float(p.get("t_end_s", 0.0)),
             reflection=str(p.get("reflection", "")),
+            cue=str(p.get("cue", "")),
+            signature=tuple(str(x) for x in p.get("signature") or ()),
         )
         for p in data.get("provenance", [])
     )
@@ -78,7 +80,8 @@ def _build(data: Mapping, report: Report) -> Memory:
     states = []
     for st in data["states"]:
         nxt = tuple(
-            Transition(to=t["to"], on=t["on"]) for t in map(_normalize_on_key, st.get("next") or [])
+            Transition(to=t["to"], on=t["on"], meta=_meta_from(t.get("meta")))
+            for t in map(_normalize_on_key, st.get("next") or [])
         )
         states.append(
             State(
@@ -100,6 +103,8 @@ def _meta_to(meta: RuleMeta) -> dict[str, Any]:
                 "t_start_s": p.t_start_s,
                 "t_end_s": p.t_end_s,
                 **({"reflection": p.reflection} if p.reflection else {}),
+                **({"cue": p.cue} if p.cue else {}),
+                **({"signature": list(p.signature)} if p.signature else {}),
             }
             for p in meta.provenance
         ]
@@ -115,6 +120,13 @@ def _rule_to(rule: Rule, include_meta: bool) -> dict[str, Any]:
     return out
 
 
+def _transition_to(t: Transition, include_meta: bool) -> dict[str, Any]:
+    out: dict[str, Any] = {"to": t.to, "on": t.on}
+    if include_meta and t.meta is not None:
+        out["meta"] = _meta_to(t.meta)
+    return out
+
+
 def to_dict(memory: Memory, *, include_meta: bool = True) -> dict[str, Any]:
     """Plain data in the paper's schema (plus ``meta`` where present, if include_meta)."""
     if isinstance(memory, ListMemory):
@@ -126,7 +138,7 @@ def to_dict(memory: Memory, *, include_meta: bool = True) -> dict[str, Any]:
                 "id": s.id,
                 "description": s.description,
                 "rules": [_rule_to(r, include_meta) for r in s.rules],
-                "next": [{"to": t.to, "on": t.on} for t in s.next],
+                "next": [_transition_to(t, include_meta) for t in s.next],
             }
             for s in memory.states
         ],

@@ -42,12 +42,20 @@ def _clause_key(clause: str) -> str:
 
 @dataclass(frozen=True)
 class Provenance:
-    """The span of one day's video that justified a rule, and the reflection that wrote it."""
+    """The span of one day's video that justified a rule, and the reflection that wrote it.
+
+    ``cue`` is the trigger clause (or transition event) this evidence added, and
+    ``signature`` what perception saw change as it happened (tokens such as
+    'jug:hand>near_person', 'posture>seated'; ``pam.perception.timeline``): a description of
+    the moment in no one's words, for backends that compare it with what they see.
+    """
 
     day: int  # 1-based
     t_start_s: float
     t_end_s: float
     reflection: str = ""
+    cue: str = ""
+    signature: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -90,6 +98,7 @@ class Transition:
 
     to: str
     on: str
+    meta: RuleMeta | None = None  # where the event came from (provenance), like a rule's
 
 
 @dataclass(frozen=True)

@@ -30,9 +30,10 @@ _FSM_FIELDS = {"initial_state", "states", "kind"}
 _LIST_FIELDS = {"rules", "kind"}
 _STATE_FIELDS = {"id", "description", "rules", "next"}
 _RULE_FIELDS = {"trigger", "action", "meta"}
-_TRANSITION_FIELDS = {"to", "on"}
+_TRANSITION_FIELDS = {"to", "on", "meta"}
 _META_FIELDS = {"provenance", "times_fired", "times_undone"}
-_PROVENANCE_FIELDS = {"day", "t_start_s", "t_end_s", "reflection"}
+_PROVENANCE_FIELDS = {"day", "t_start_s", "t_end_s", "reflection", "cue", "signature"}
+MAX_SIGNATURE = 64  # tokens in one provenance signature
 
 
 @dataclass(frozen=True)
@@ -155,9 +156,19 @@ def _check_meta(rep: Report, meta: Any, path: str) -> None:
                 times.append(float(v))
         if len(times) == 2 and times[0] > times[1]:
             rep.error(pp, f"t_start_s {times[0]} is after t_end_s {times[1]}")
-        if "reflection" in p and not isinstance(p["reflection"], str):
+        for key in ("reflection", "cue"):
+            if key in p and not isinstance(p[key], str):
+                rep.error(_join(pp, key), f"expected a string, got {_type_name(p[key])}")
+            elif key in p and len(p[key]) > MAX_TEXT:
+                rep.error(
+                    _join(pp, key), f"too long ({len(p[key])} characters, at most {MAX_TEXT})"
+                )
+        sig = p.get("signature", [])
+        if not _is_list(sig) or not all(isinstance(x, str) and len(x) <= 200 for x in sig):
+            rep.error(_join(pp, "signature"), "expected a list of short strings")
+        elif len(sig) > MAX_SIGNATURE:
             rep.error(
-                _join(pp, "reflection"), f"expected a string, got {_type_name(p['reflection'])}"
+                _join(pp, "signature"), f"too long ({len(sig)} tokens, at most {MAX_SIGNATURE})"
             )
 
 
@@ -269,6 +280,7 @@ def _validate_fsm(rep: Report, data: Mapping) -> None:
             on = _text(rep, tr, tp, "on", required=True)
             if on is not None and not on.strip():
                 rep.error(_join(tp, "on"), "empty transition event")
+            _check_meta(rep, tr.get("meta"), _join(tp, "meta"))
             if to is not None and sid is not None:
                 edges.append((sid, to, _join(tp, "to")))
                 key = (to, " ".join((on or "").lower().split()))

@@ -9,19 +9,35 @@ from __future__ import annotations
 from typing import Any
 
 from pam.memory import codec
-from pam.memory.model import Memory, Rule
+from pam.memory.model import Memory, Rule, RuleMeta, Transition
 from pam.v1 import memory_pb2 as pb
+
+
+def _meta_pb(meta: RuleMeta, msg: pb.RuleMeta) -> None:
+    msg.times_fired = meta.times_fired
+    msg.times_undone = meta.times_undone
+    for p in meta.provenance:
+        msg.provenance.add(
+            day=p.day,
+            t_start_s=p.t_start_s,
+            t_end_s=p.t_end_s,
+            reflection=p.reflection,
+            cue=p.cue,
+            signature=list(p.signature),
+        )
 
 
 def _rule_pb(rule: Rule) -> pb.Rule:
     msg = pb.Rule(trigger=rule.trigger, action=rule.action)
     if rule.meta is not None:
-        msg.meta.times_fired = rule.meta.times_fired
-        msg.meta.times_undone = rule.meta.times_undone
-        for p in rule.meta.provenance:
-            msg.meta.provenance.add(
-                day=p.day, t_start_s=p.t_start_s, t_end_s=p.t_end_s, reflection=p.reflection
-            )
+        _meta_pb(rule.meta, msg.meta)
+    return msg
+
+
+def _transition_pb(t: Transition) -> pb.Transition:
+    msg = pb.Transition(to=t.to, on=t.on)
+    if t.meta is not None:
+        _meta_pb(t.meta, msg.meta)
     return msg
 
 
@@ -34,27 +50,40 @@ def to_proto(memory: Memory) -> pb.Memory:
             id=s.id,
             description=s.description,
             rules=[_rule_pb(r) for r in s.rules],
-            next=[pb.Transition(to=t.to, on=t.on) for t in s.next],
+            next=[_transition_pb(t) for t in s.next],
         )
     return pb.Memory(fsm=fsm)
+
+
+def _meta_dict(msg: pb.RuleMeta) -> dict[str, Any]:
+    return {
+        "provenance": [
+            {
+                "day": p.day,
+                "t_start_s": p.t_start_s,
+                "t_end_s": p.t_end_s,
+                "reflection": p.reflection,
+                "cue": p.cue,
+                "signature": list(p.signature),
+            }
+            for p in msg.provenance
+        ],
+        "times_fired": msg.times_fired,
+        "times_undone": msg.times_undone,
+    }
 
 
 def _rule_dict(msg: pb.Rule) -> dict[str, Any]:
     out: dict[str, Any] = {"trigger": msg.trigger, "action": msg.action}
     if msg.HasField("meta"):
-        out["meta"] = {
-            "provenance": [
-                {
-                    "day": p.day,
-                    "t_start_s": p.t_start_s,
-                    "t_end_s": p.t_end_s,
-                    "reflection": p.reflection,
-                }
-                for p in msg.meta.provenance
-            ],
-            "times_fired": msg.meta.times_fired,
-            "times_undone": msg.meta.times_undone,
-        }
+        out["meta"] = _meta_dict(msg.meta)
+    return out
+
+
+def _transition_dict(msg: pb.Transition) -> dict[str, Any]:
+    out: dict[str, Any] = {"to": msg.to, "on": msg.on}
+    if msg.HasField("meta"):
+        out["meta"] = _meta_dict(msg.meta)
     return out
 
 
@@ -71,7 +100,7 @@ def proto_to_dict(msg: pb.Memory) -> dict[str, Any]:
                     "id": s.id,
                     "description": s.description,
                     "rules": [_rule_dict(r) for r in s.rules],
-                    "next": [{"to": t.to, "on": t.on} for t in s.next],
+                    "next": [_transition_dict(t) for t in s.next],
                 }
                 for s in msg.fsm.states
             ],

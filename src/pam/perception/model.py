@@ -193,7 +193,8 @@ class Observation:
     ``frames`` are JPEG bytes, oldest first, at most ``WINDOW_SIZE``: the frames at t-8,
     t-6, ..., t of the 1 fps feed, each the two back cameras side by side. ``events`` are
     the events reported in the same span, oldest first; ``state`` the latest tracker
-    report (None when there is no tracker); ``robot`` the robot's recent dispatches.
+    report (None when there is no tracker) and ``states`` the recent ones; ``robot`` the
+    robot's recent dispatches.
     """
 
     t: float  # seconds since the start of the day, of the last frame
@@ -202,6 +203,9 @@ class Observation:
     events: tuple[SceneEvent, ...] = ()
     state: SceneState | None = None
     robot: tuple[RobotOutcome, ...] = ()
+    # The tracker's recent reports, oldest first, back to a few seconds before the window's
+    # first event (the last one is ``state``): what changed around each event.
+    states: tuple[SceneState, ...] = ()
 
     def __post_init__(self) -> None:
         if len(self.frames) > WINDOW_SIZE:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pam.memory.catalog import NO_ACT, TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory, Rule
 from pam.perception import Observation, SceneEvent
+from pam.perception.timeline import SETTLE_S, SIGNATURE_AFTER_S, SIGNATURE_BEFORE_S, Timeline
 from pam.predictor.cues import Vocabulary
 from pam.predictor.matcher import DEFAULT_THRESHOLD, TriggerMatcher
 from pam.predictor.prediction import Prediction
@@ -91,6 +92,9 @@ class EmbeddedPredictor:
         self._memory: Memory | None = None
         self._state: str | None = None
         self._last_t = -math.inf
+        self._signatures: dict[int, frozenset] = {}
+        self._sig_cache: dict[tuple[float, str], frozenset] = {}  # final signatures, per day
+        self._fresh: dict[tuple[float, str], frozenset] = {}
         self.calls = 0
         self.set_memory(memory)
 
@@ -112,6 +116,7 @@ class EmbeddedPredictor:
     def reset(self) -> None:
         with self._lock:
             self._last_t = -math.inf
+            self._sig_cache.clear()
             self._state = (
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
@@ -127,10 +132,41 @@ class EmbeddedPredictor:
             self.vocab.add(o for e in recent for o in e.objects)
             if window.state is not None:
                 self.vocab.add(o.name for o in window.state.objects)
+            self._signatures = self._changes(window, recent)
             if isinstance(self._memory, FsmMemory):
                 self._follow_transitions([e for e in recent if e.t > self._last_t])
             self._last_t = max(self._last_t, window.t)
             return self._decide(recent)
+
+    def _changes(self, window: Observation, recent: list[SceneEvent]) -> dict[int, frozenset]:
+        """What the tracker saw change around each recent event (when the memory can use it).
+
+        An event's signature is final once the tracker has had time to see its changes;
+        until then it is recomputed each tick from the window's recent reports."""
+        if not window.states or not self._matcher.has_signatures:
+            return {}
+        settled = window.t - SIGNATURE_AFTER_S - 2 * SETTLE_S
+        todo = [e for e in recent if (e.t, e.caption) not in self._sig_cache]
+        if todo:
+            lo = min(e.t for e in todo) - SIGNATURE_BEFORE_S - 2 * SETTLE_S
+            timeline = Timeline([s for s in window.states if s.t >= lo])
+            for e in todo:
+                sig = timeline.signature(e.t)
+                if e.t <= settled:
+                    self._sig_cache[(e.t, e.caption)] = sig
+                else:
+                    self._fresh[(e.t, e.caption)] = sig
+        out = {}
+        for e in recent:
+            key = (e.t, e.caption)
+            out[id(e)] = self._sig_cache.get(key) or self._fresh.get(key, frozenset())
+        self._fresh.clear()
+        return out
+
+    def _sigs(self, events: list[SceneEvent]) -> list[frozenset] | None:
+        if not self._signatures:
+            return None
+        return [self._signatures.get(id(e), frozenset()) for e in events]
 
     # --- internals ---------------------------------------------------------------------
 
@@ -139,7 +175,7 @@ class EmbeddedPredictor:
         assert isinstance(self._memory, FsmMemory)
         cfg = self.config
         for event in sorted(new_events, key=lambda e: e.t):
-            matches = self._matcher.match_transitions([event])
+            matches = self._matcher.match_transitions([event], self._sigs([event]))
             here: list[tuple[float, str]] = []
             elsewhere: list[tuple[float, str]] = []
             for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True):
@@ -161,7 +197,7 @@ class EmbeddedPredictor:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
         found: dict[int, tuple[float, str]] = {}  # task -> its best score and why
         for (state, _, rule), m in zip(
-            self._matcher.rules, self._matcher.match_rules(recent), strict=True
+            self._matcher.rules, self._matcher.match_rules(recent, self._sigs(recent)), strict=True
         ):
             if self._memory is None:
                 need, where = cfg.strong_threshold, "common sense"

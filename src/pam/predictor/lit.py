@@ -15,7 +15,8 @@ A hold that begins where the object was not in reach (storage, or out of the sce
 being fetched or carried in) is transport; one that begins on the desk is use. Once used
 and let go on the desk the object is ``released``, and ``idle`` after a stall time without
 being touched again; bringing an object in and setting it down is not use. A reported
-place must hold for ``LitConfig.settle_s`` before the graph believes it, so a tracker's
+place must hold for ``LitConfig.settle_s`` before the graph believes it (longer,
+``jump_settle_s``, for a move between resting places that nothing carried), so a tracker's
 momentary glitch does not move a node.
 
 Prediction from progress, conservative as the paper's LIT (which rarely fires):
@@ -77,6 +78,9 @@ class LitConfig:
     stall_near_s: float = 45.0
     # A reported place must hold this long before the graph believes it (tracker glitches).
     settle_s: float = 1.0
+    # Objects do not jump between resting places: a move nothing carried (desk straight to
+    # storage) is a detector's mistake unless it holds this long.
+    jump_settle_s: float = 5.0
 
     def __post_init__(self) -> None:
         if not 0 < self.stall_s <= self.stall_near_s:
@@ -180,7 +184,10 @@ class LitPredictor:
             if report != node.seen:
                 if node.pending is None or node.pending[:2] != report:
                     node.pending = (*report, t)
-                if t - node.pending[2] + 1e-9 < self.config.settle_s:
+                carried = {node.seen[0], obj.place} & {"hand", "gripper"}
+                jump = node.seen[0] != obj.place and not carried
+                need = self.config.jump_settle_s if jump else self.config.settle_s
+                if t - node.pending[2] + 1e-9 < need:
                     continue  # not believed yet
                 if held and not node.seen[1]:
                     node.hold_from = node.seen[0]

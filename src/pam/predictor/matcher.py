@@ -30,6 +30,45 @@ from pam.predictor.cues import CueProfile, Vocabulary, conflict, profile_event, 
 
 DEFAULT_THRESHOLD = 0.5  # above the worst unrelated pair (0.47), below 41 of 42 paraphrases
 VETOED = -1.0  # the score of a caption/cue pair that the lexical guard rules out
+# A cue whose memory records what changed when it was seen (its signature, see
+# pam.perception.timeline) also matches an event around which the same things changed,
+# however differently the two are worded: signatures that overlap this much (Jaccard) ...
+SIGNATURE_MIN = 0.5
+# ... with words that are not unrelated (above the median unrelated pair, 0.23) ...
+SIGNATURE_TEXT_MIN = 0.3
+# ... score as an ordinary match, up to this much above the threshold (never a strong one).
+SIGNATURE_GAIN = 0.25
+
+
+def _held(signature: frozenset[str]) -> frozenset[str]:
+    return frozenset(x for x in signature if x.startswith("hold:"))
+
+
+def with_signature(score: float, cue: frozenset[str], event: frozenset[str]) -> float:
+    """``score`` raised when the cue's and the event's signatures say the same happened;
+    ``VETOED`` when both say what the person had in hand and it was not the same thing
+    (the same words about another object: 'pouring' the one jug, then the other)."""
+    if score <= VETOED or not cue or not event:
+        return score
+    held_cue, held_event = _held(cue), _held(event)
+    if held_cue and held_event and not held_cue & held_event:
+        return VETOED
+    if score < SIGNATURE_TEXT_MIN:
+        return score
+    overlap = len(cue & event) / len(cue | event)
+    if overlap < SIGNATURE_MIN:
+        return score
+    return max(score, DEFAULT_THRESHOLD + SIGNATURE_GAIN * overlap)
+
+
+def cue_signatures(clauses: Sequence[str], meta: Any) -> list[frozenset[str]]:
+    """For each clause, the signature its provenance recorded (empty when none did)."""
+    found: dict[str, frozenset[str]] = {}
+    for p in getattr(meta, "provenance", ()) if meta is not None else ():
+        if p.cue and p.signature:
+            found.setdefault(" ".join(p.cue.lower().split()), frozenset(p.signature))
+    return [found.get(" ".join(c.lower().split()), frozenset()) for c in clauses]
+
 
 _model: Any = None
 _model_lock = threading.Lock()
@@ -99,6 +138,7 @@ class _Cue:
     state: str | None
     index: int
     text: str
+    signature: frozenset[str] = frozenset()
 
 
 class TriggerMatcher:
@@ -134,8 +174,14 @@ class TriggerMatcher:
         self.transitions = []
         if isinstance(memory, FsmMemory):
             self.transitions = [(s.id, i, t) for s in memory.states for i, t in enumerate(s.next)]
-        self._rule_cues = [_Cue(s, i, c) for s, i, r in self.rules for c in r.clauses]
-        self._trans_cues = [_Cue(s, i, t.on) for s, i, t in self.transitions]
+        self._rule_cues = [
+            _Cue(s, i, c, sig)
+            for s, i, r in self.rules
+            for c, sig in zip(r.clauses, cue_signatures(r.clauses, r.meta), strict=True)
+        ]
+        self._trans_cues = [
+            _Cue(s, i, t.on, cue_signatures([t.on], t.meta)[0]) for s, i, t in self.transitions
+        ]
         self._rule_vecs = self.embedder.embed([c.text for c in self._rule_cues])
         self._trans_vecs = self.embedder.embed([c.text for c in self._trans_cues])
 
@@ -148,16 +194,25 @@ class TriggerMatcher:
             got = self._profiles[text] = profile_text(text, self.vocab)
         return got
 
-    def match_rules(self, events: Sequence[SceneEvent]) -> list[CueMatch]:
-        """For every rule, in memory order, its best cue and event."""
-        return self._best(
-            self._rule_cues, self._rule_vecs, [(s, i) for s, i, _ in self.rules], events
-        )
+    @property
+    def has_signatures(self) -> bool:
+        """Whether any cue of the memory recorded what changed when it was seen."""
+        return any(c.signature for c in (*self._rule_cues, *self._trans_cues))
 
-    def match_transitions(self, events: Sequence[SceneEvent]) -> list[CueMatch]:
+    def match_rules(
+        self, events: Sequence[SceneEvent], signatures: Sequence[frozenset[str]] | None = None
+    ) -> list[CueMatch]:
+        """For every rule, in memory order, its best cue and event. ``signatures``: what
+        changed around each event (aligned with ``events``), when known."""
+        keys = [(s, i) for s, i, _ in self.rules]
+        return self._best(self._rule_cues, self._rule_vecs, keys, events, signatures)
+
+    def match_transitions(
+        self, events: Sequence[SceneEvent], signatures: Sequence[frozenset[str]] | None = None
+    ) -> list[CueMatch]:
         """For every FSM transition, in memory order, its best event."""
         keys = [(s, i) for s, i, _ in self.transitions]
-        return self._best(self._trans_cues, self._trans_vecs, keys, events)
+        return self._best(self._trans_cues, self._trans_vecs, keys, events, signatures)
 
     def _best(
         self,
@@ -165,11 +220,17 @@ class TriggerMatcher:
         vecs: np.ndarray,
         keys: list[tuple[Any, int]],
         events: Sequence[SceneEvent],
+        signatures: Sequence[frozenset[str]] | None = None,
     ) -> list[CueMatch]:
         if not events or not cues:
             return [CueMatch(s, i, "", "", -1, VETOED) for s, i in keys]
         captions = [e.caption for e in events]
         scores = vecs @ self.embedder.embed(captions).T  # (cues, events)
+        if signatures is not None:
+            for k, cue in enumerate(cues):
+                if cue.signature:
+                    for j, sig in enumerate(signatures):
+                        scores[k, j] = with_signature(float(scores[k, j]), cue.signature, sig)
         if self.guard:
             profiles = [profile_event(e, self.vocab) for e in events]
             for k, cue in enumerate(cues):

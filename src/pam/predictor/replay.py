@@ -9,7 +9,6 @@ a day with its ``truth/`` folder removed replays identically.
 
 from __future__ import annotations
 
-import bisect
 from collections.abc import Iterator
 
 from pam.day import Day
@@ -29,7 +28,6 @@ class DayFeed:
         self.day = day
         self.frames = frames
         self.inputs = inputs or TickInputs()
-        self._state_t = [s.t for s in day.states]
 
     def __len__(self) -> int:
         return self.day.n_frames
@@ -37,16 +35,16 @@ class DayFeed:
     def __iter__(self) -> Iterator[float]:
         day, inputs = self.day, self.inputs
         inputs.clear()
-        events = day.events
-        k = 0
+        events, states = day.events, day.states
+        k = j = 0
         for i in range(day.n_frames):
             t = i / day.fps
             while k < len(events) and events[k].t <= t + 1e-6:
                 inputs.add_event(events[k])
                 k += 1
-            j = bisect.bisect_right(self._state_t, t + 1e-6) - 1
-            if j >= 0:
-                inputs.set_state(day.states[j])
+            while j < len(states) and states[j].t <= t + 1e-6:
+                inputs.set_state(states[j])
+                j += 1
             if self.frames:
                 inputs.add_frame(t, day.frame_path(i).read_bytes())
             yield t

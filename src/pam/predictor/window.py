@@ -21,9 +21,12 @@ from pam.perception import (
     SceneEvent,
     SceneState,
 )
+from pam.perception.timeline import SETTLE_S, SIGNATURE_BEFORE_S
 
 # Frames t-8 .. t cover nine seconds of the 1 fps stream: the events of the same span.
 WINDOW_S = WINDOW_STRIDE_S * (WINDOW_SIZE - 1) + 1.0
+# Tracker reports reach back this much before the window, to see what changed at its start.
+STATES_BEFORE_S = SIGNATURE_BEFORE_S + 2 * SETTLE_S
 
 
 class TickInputs:
@@ -35,7 +38,7 @@ class TickInputs:
         self._lock = threading.Lock()
         self._events: deque[SceneEvent] = deque()
         self._frames: list[tuple[float, bytes]] = []
-        self._state: SceneState | None = None
+        self._states: deque[SceneState] = deque()
         self._robot: deque[RobotOutcome] = deque()
         self.keep_s = keep_s
         self.window_s = window_s
@@ -50,8 +53,9 @@ class TickInputs:
             self._frames = self._frames[-(WINDOW_SIZE * WINDOW_STRIDE_S + 4) :]
 
     def set_state(self, state: SceneState) -> None:
+        """A new tracker report (the latest one is the window's ``state``)."""
         with self._lock:
-            self._state = state
+            self._states.append(state)
 
     def add_outcome(self, outcome: RobotOutcome) -> None:
         with self._lock:
@@ -61,13 +65,13 @@ class TickInputs:
         with self._lock:
             self._events.clear()
             self._frames.clear()
-            self._state = None
+            self._states.clear()
             self._robot.clear()
 
     @property
     def state(self) -> SceneState | None:
         with self._lock:
-            return self._state
+            return self._states[-1] if self._states else None
 
     def window(self, t: float) -> Observation:
         """The Observation of the tick whose last frame is at ``t``."""
@@ -75,13 +79,23 @@ class TickInputs:
             for buf in (self._events, self._robot):
                 while buf and buf[0].t < t - self.keep_s:
                     buf.popleft()
+            since = t - self.window_s - STATES_BEFORE_S
+            while self._states and self._states[0].t < since:
+                self._states.popleft()
             events = sorted(
                 (e for e in self._events if t - self.window_s < e.t <= t), key=lambda e: e.t
             )
             robot = tuple(r for r in self._robot if t - self.window_s < r.t <= t)
             frames = self._frames_at(t)
-            state = self._state
-        return Observation(t=t, frames=frames, events=tuple(events), state=state, robot=robot)
+            states = tuple(s for s in self._states if s.t <= t + 1e-6)
+        return Observation(
+            t=t,
+            frames=frames,
+            events=tuple(events),
+            state=states[-1] if states else None,
+            robot=robot,
+            states=states,
+        )
 
     def _frames_at(self, t: float) -> tuple[bytes, ...]:
         if not self._frames:

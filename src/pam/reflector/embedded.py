@@ -50,10 +50,10 @@ from pam.memory.model import (
     Transition,
 )
 from pam.perception import ON_DESK, DayObservation, SceneEvent
+from pam.perception.timeline import OUT_OF_REACH, Timeline
 from pam.predictor.cues import CueProfile, Vocabulary, conflict, profile_event, profile_text
 from pam.predictor.matcher import DEFAULT_THRESHOLD, Embedder
 from pam.reflector.reflection import MemoryKind, Reflection
-from pam.reflector.timeline import OUT_OF_REACH, Timeline
 
 BRING, STORE, DISCARD = "next to the person", "in the designated storage area", "in the trash can"
 # A perceived event may be reported this late (s); a tracker change up to SETTLE_S later.
@@ -81,8 +81,12 @@ class Opportunity:
 class Phase:
     phase: str
     start: float
-    first_caption: str
+    first: SceneEvent | None  # the event perceived as it began (its transition fires on it)
     obj: str = ""  # the object the person was busy with ('' for arriving / leaving)
+
+    @property
+    def first_caption(self) -> str:
+        return self.first.caption if self.first else ""
 
 
 def phase_id(name: str) -> str:
@@ -260,18 +264,18 @@ class _Day:
         """The day's phases in order (consecutive duplicates merged). A phase starts when
         the event that announces it was perceived (the one its transition fires on), so a
         rule on that very event belongs to the phase it opens, as the predictor sees it."""
-        out = [Phase("arriving", 0.0, "")]
+        out = [Phase("arriving", 0.0, None)]
         for act in self.timeline.activities():
             pid = phase_id(act.name)
             if pid != out[-1].phase:
                 event = self._announcing(act.start, act.name, BEGIN)
                 start = max(out[-1].start, min(act.start, event.t)) if event else act.start
-                out.append(Phase(pid, start, event.caption if event else "", act.name))
+                out.append(Phase(pid, start, event, act.name))
         left = self.timeline.left_at()
         if left is not None and left > out[-1].start and len(out) > 1:
             event = self._announcing(left, "", GO)
             start = max(out[-1].start, min(left, event.t)) if event else left
-            out.append(Phase("leaving", start, event.caption if event else ""))
+            out.append(Phase("leaving", start, event))
         return out
 
     def _announcing(self, t: float, name: str, classes: frozenset[str]) -> SceneEvent | None:
@@ -280,8 +284,11 @@ class _Day:
         near = [
             e
             for e in self.events
-            if t - 1.5 <= e.t <= t + REPORT_SLACK_S + 1.0 and not self._preemptable(e)
+            if t - REPORT_SLACK_S <= e.t <= t + REPORT_SLACK_S + 2.0 and not self._preemptable(e)
         ]
+        if not near:  # nothing reported as it began: the next event that was
+            near = [e for e in self.events if t < e.t <= t + 15.0 and not self._preemptable(e)]
+            near = near[:1]
         if not near:
             return None
         key = self.vocab.key(name) if name else None
@@ -300,7 +307,7 @@ class _Day:
     # --- the update -----------------------------------------------------------------------
 
     def reflect(self, prior: Memory | None) -> Memory:
-        phases = self.phases() if self.kind == "fsm" else [Phase("arriving", 0.0, "")]
+        phases = self.phases() if self.kind == "fsm" else [Phase("arriving", 0.0, None)]
         rules = self._rules_by_phase(prior, phases)
         for opp in self.opportunities():
             tid = self.catalog[opp.task].id
@@ -318,7 +325,7 @@ class _Day:
             if not existing:
                 cue = cands[0]
                 ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
-                rules.setdefault(ph, []).append(self._new_rule(cue.caption, action, cue.t, opp.t))
+                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.t))
                 self.notes.append(f"add {tid} on '{cue.caption}' in {ph}")
                 continue
             if self._fired_in_time(opp):
@@ -328,15 +335,24 @@ class _Day:
         self._apply_feedback(rules)
         return self._assemble(prior, rules, phases)
 
-    def _new_rule(self, cue: str, action: str, t0: float, t1: float) -> Rule:
+    def _provenance(self, cue: SceneEvent, t1: float) -> Provenance:
+        """The evidence for a cue: the span from it to ``t1``, its words and its signature."""
         d = self.day.day
-        prov = Provenance(
+        return Provenance(
             day=d,
-            t_start_s=round(t0, 1),
-            t_end_s=round(max(t0, t1), 1),
+            t_start_s=round(cue.t, 1),
+            t_end_s=round(max(cue.t, t1), 1),
             reflection=f"day{d}-{self.kind}",
+            cue=cue.caption,
+            signature=tuple(sorted(self.timeline.signature(cue.t))),
         )
-        return Rule(trigger=cue, action=action, meta=RuleMeta(provenance=(prov,)))
+
+    def _new_rule(self, cue: SceneEvent, action: str, t1: float) -> Rule:
+        return Rule(
+            trigger=cue.caption,
+            action=action,
+            meta=RuleMeta(provenance=(self._provenance(cue, t1),)),
+        )
 
     def _covers(self, rule: Rule, event: SceneEvent) -> bool:
         cap = self.profile(event)
@@ -359,7 +375,7 @@ class _Day:
             ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
             here = [r for p, r in existing if p == ph]
             if not here:  # the cue happens in a phase the rule is not in: duplicate it there
-                rules.setdefault(ph, []).append(self._new_rule(cue.caption, action, cue.t, opp.t))
+                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.t))
                 self.notes.append(f"duplicate {tid} into {ph} on '{cue.caption}'")
                 return
             rule = here[0]
@@ -369,13 +385,7 @@ class _Day:
                 return
             new = rule.with_clause(cue.caption)
             meta = rule.meta or RuleMeta()
-            d = self.day.day
-            prov = Provenance(
-                day=d,
-                t_start_s=round(cue.t, 1),
-                t_end_s=round(opp.t, 1),
-                reflection=f"day{d}-{self.kind}",
-            )
+            prov = self._provenance(cue, opp.t)
             new = replace(new, meta=replace(meta, provenance=(*meta.provenance, prov)))
             lst = rules[ph]
             lst[lst.index(rule)] = new
@@ -462,9 +472,10 @@ class _Day:
             states.setdefault(p.phase, State(id=p.phase, description=_describe(p)))
         for a, b in zip(phases, phases[1:], strict=False):
             st = states[a.phase]
-            if b.phase not in {t.to for t in st.next} and b.phase != a.phase and b.first_caption:
+            if b.phase not in {t.to for t in st.next} and b.phase != a.phase and b.first:
+                meta = RuleMeta(provenance=(self._provenance(b.first, b.first.t),))
                 states[a.phase] = replace(
-                    st, next=(*st.next, Transition(to=b.phase, on=b.first_caption))
+                    st, next=(*st.next, Transition(to=b.phase, on=b.first.caption, meta=meta))
                 )
         for ph, rs in rules.items():
             ph = ph or phases[0].phase

@@ -10,7 +10,7 @@ reflector does from video.
 from __future__ import annotations
 
 from pam.perception import DayObservation
-from pam.reflector.timeline import Timeline
+from pam.perception.timeline import Timeline
 
 _PLACE = {
     "storage": "the storage area",

@@ -22,16 +22,20 @@ AUTHOR_PERSON: Author
 AUTHOR_IMPORT: Author
 
 class Provenance(_message.Message):
-    __slots__ = ("day", "t_start_s", "t_end_s", "reflection")
+    __slots__ = ("day", "t_start_s", "t_end_s", "reflection", "cue", "signature")
     DAY_FIELD_NUMBER: _ClassVar[int]
     T_START_S_FIELD_NUMBER: _ClassVar[int]
     T_END_S_FIELD_NUMBER: _ClassVar[int]
     REFLECTION_FIELD_NUMBER: _ClassVar[int]
+    CUE_FIELD_NUMBER: _ClassVar[int]
+    SIGNATURE_FIELD_NUMBER: _ClassVar[int]
     day: int
     t_start_s: float
     t_end_s: float
     reflection: str
-    def __init__(self, day: _Optional[int] = ..., t_start_s: _Optional[float] = ..., t_end_s: _Optional[float] = ..., reflection: _Optional[str] = ...) -> None: ...
+    cue: str
+    signature: _containers.RepeatedScalarFieldContainer[str]
+    def __init__(self, day: _Optional[int] = ..., t_start_s: _Optional[float] = ..., t_end_s: _Optional[float] = ..., reflection: _Optional[str] = ..., cue: _Optional[str] = ..., signature: _Optional[_Iterable[str]] = ...) -> None: ...
 
 class RuleMeta(_message.Message):
     __slots__ = ("provenance", "times_fired", "times_undone")
@@ -54,12 +58,14 @@ class Rule(_message.Message):
     def __init__(self, trigger: _Optional[str] = ..., action: _Optional[str] = ..., meta: _Optional[_Union[RuleMeta, _Mapping]] = ...) -> None: ...
 
 class Transition(_message.Message):
-    __slots__ = ("to", "on")
+    __slots__ = ("to", "on", "meta")
     TO_FIELD_NUMBER: _ClassVar[int]
     ON_FIELD_NUMBER: _ClassVar[int]
+    META_FIELD_NUMBER: _ClassVar[int]
     to: str
     on: str
-    def __init__(self, to: _Optional[str] = ..., on: _Optional[str] = ...) -> None: ...
+    meta: RuleMeta
+    def __init__(self, to: _Optional[str] = ..., on: _Optional[str] = ..., meta: _Optional[_Union[RuleMeta, _Mapping]] = ...) -> None: ...
 
 class State(_message.Message):
     __slots__ = ("id", "description", "rules", "next")

@@ -10,6 +10,11 @@ One hold can be several things in a row (taken out of storage, then used at once
 carried back): the perceived events about the held object reported during it split it, and
 only its first part (from storage) and its last part (into storage or the trash) count as
 transport.
+
+``signature(t)`` says what changed around a moment (an object picked up, let go, moved, a
+visible state changed, the posture): a description of an event in no one's words, which the
+reflector records with each cue it writes and the predictor compares with what it sees, so
+a cue is recognised however perception words it.
 """
 
 from __future__ import annotations
@@ -17,9 +22,17 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from pam.perception import ON_DESK, SceneState
+from pam.perception.model import ON_DESK, SceneState
 
 SETTLE_S = 1.0  # a report must hold this long to be believed
+# An event is reported up to a few seconds late, a change seen up to a second and a half
+# late: the changes of an event lie in [t - SIGNATURE_BEFORE_S, t + SIGNATURE_AFTER_S].
+SIGNATURE_BEFORE_S = 3.5
+SIGNATURE_AFTER_S = 2.0
+# Objects do not jump between resting places: a move that no hand or gripper made (from
+# the desk straight into storage, say) is a detector's mistake unless it lasts this long.
+JUMP_SETTLE_S = 5.0
+_CARRIERS = frozenset({"hand", "gripper"})
 MIN_ACTIVITY_S = 4.0  # a hold or touch this long, on the desk, is an activity (not a gesture)
 # Where a hold that starts is a transport (fetching, carrying in), not a use.
 OUT_OF_REACH = frozenset({"storage", "gone", "trash"})
@@ -55,8 +68,12 @@ class Activity:
     end: float
 
 
-def _settled(reports: Sequence[tuple[float, tuple]], settle_s: float) -> list[tuple[float, tuple]]:
-    """(time, value) changes, keeping only values that held for ``settle_s``."""
+def _settled(
+    reports: Sequence[tuple[float, tuple]], settle_s: float, jump_s: float | None = None
+) -> list[tuple[float, tuple]]:
+    """(time, value) changes, keeping only values that held for ``settle_s``. With
+    ``jump_s``, values are (place, touched) and a change of resting place that nothing
+    carried must hold for ``jump_s``."""
     out: list[tuple[float, tuple]] = []
     cand: tuple[float, tuple] | None = None
     for t, value in reports:
@@ -65,7 +82,12 @@ def _settled(reports: Sequence[tuple[float, tuple]], settle_s: float) -> list[tu
             continue
         if cand is None or cand[1] != value:
             cand = (t, value)
-        if not out or t - cand[0] + 1e-9 >= settle_s:
+        need = settle_s
+        if jump_s is not None and out:
+            before, after = out[-1][1][0], value[0]
+            if before != after and before not in _CARRIERS and after not in _CARRIERS:
+                need = jump_s
+        if not out or t - cand[0] + 1e-9 >= need:
             out.append(cand)
             cand = None
     return out
@@ -84,6 +106,7 @@ class Timeline:
         self.end = states[-1].t if states else 0.0
         self.marks = {k: sorted(v) for k, v in (marks or {}).items()}
         per: dict[str, list[tuple[float, tuple]]] = {}
+        looks: dict[str, list[tuple[float, tuple]]] = {}
         postures: list[tuple[float, tuple]] = []
         for s in states:
             postures.append((s.t, (s.posture,)))
@@ -91,9 +114,12 @@ class Timeline:
             for o in s.objects:
                 touched = o.touched or o.name in held or o.place == "hand"
                 per.setdefault(o.name, []).append((s.t, (o.place, touched)))
+                looks.setdefault(o.name, []).append((s.t, (o.state,)))
+        # Each object's visible state ('open', 'empty'), settled like its place.
+        self.looks = {n: [(t, v[0]) for t, v in _settled(r, settle_s)] for n, r in looks.items()}
         self.segments: dict[str, list[Segment]] = {}
         for name, reports in per.items():
-            changes = _settled(reports, settle_s)
+            changes = _settled(reports, settle_s, JUMP_SETTLE_S)
             segs = []
             for i, (t, (place, touched)) in enumerate(changes):
                 end = changes[i + 1][0] if i + 1 < len(changes) else self.end
@@ -104,6 +130,35 @@ class Timeline:
     @property
     def objects(self) -> list[str]:
         return list(self.segments)
+
+    def signature(
+        self, t: float, before: float = SIGNATURE_BEFORE_S, after: float = SIGNATURE_AFTER_S
+    ) -> frozenset[str]:
+        """What changed in [t - before, t + after]: tokens such as 'jug:hand>near_person'
+        (a move), 'jug:touch+' / 'jug:touch-' (hands on, off), 'jug:state>empty' and
+        'posture>seated'; and what the person had in hand just then ('hold:jug'). Empty when
+        nothing changed and nothing was held (or nothing was tracked)."""
+        lo, hi = t - before, t + after
+        out: set[str] = set()
+        for name, segs in self.segments.items():
+            if any(s.place == "hand" and s.start <= t + 0.5 and s.end >= t - 1.0 for s in segs):
+                out.add(f"hold:{name}")
+        for name, segs in self.segments.items():
+            for prev, seg in zip(segs, segs[1:], strict=False):
+                if not lo <= seg.start <= hi:
+                    continue
+                if seg.place != prev.place:
+                    out.add(f"{name}:{prev.place}>{seg.place}")
+                elif seg.touched != prev.touched:
+                    out.add(f"{name}:touch{'+' if seg.touched else '-'}")
+        for name, changes in self.looks.items():
+            for (_, a), (tb, b) in zip(changes, changes[1:], strict=False):
+                if lo <= tb <= hi and a != b and b:
+                    out.add(f"{name}:state>{b}")
+        for (_, a), (tb, b) in zip(self.postures, self.postures[1:], strict=False):
+            if lo <= tb <= hi and a != b:
+                out.add(f"posture>{b}")
+        return frozenset(out)
 
     def place_at(self, name: str, t: float) -> str | None:
         seg = self.segment_at(name, t)
