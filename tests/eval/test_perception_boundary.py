@@ -99,3 +99,36 @@ def test_predict_and_reflect_run_on_a_day_without_truth(folders, tmp_path, capsy
     err = capsys.readouterr().err.strip()
     assert "truth" in err and "no ground truth" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "ev").exists()  # nothing written
+
+
+@pytest.mark.parametrize(
+    ("file", "damage", "message"),
+    [
+        ("events.jsonl", lambda b: b[: len(b) // 2], r"events\.jsonl:\d+: not valid JSON"),
+        ("scene.jsonl", lambda b: b"\xff\xfe\x00garbage\n" + b, r"scene\.jsonl:1: not UTF-8"),
+        ("events.jsonl", None, r"events\.jsonl: missing"),
+    ],
+)
+def test_a_broken_perceived_file_is_one_line_and_writes_nothing(
+    folders, tmp_path, capsys, file, damage, message
+):
+    import re
+
+    _, perceived = folders
+    day = tmp_path / "day"
+    shutil.copytree(sorted(perceived.iterdir())[0], day)
+    path = day / file
+    if damage is None:
+        path.unlink()
+    else:
+        path.write_bytes(damage(path.read_bytes()))
+    out = tmp_path / "out" / "ticks.jsonl"
+    for argv in (
+        ["predict", "--day", str(day), "--out", str(out)],
+        ["reflect", "--day", str(day), "--kind", "fsm", "--out", str(tmp_path / "out" / "m.yaml")],
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and re.search(message, err), err
+        assert "Traceback" not in err
+    assert not (tmp_path / "out").exists()

@@ -110,3 +110,10 @@ class RemoteClock:
     def day(self) -> int:
         with self._lock:
             return self._day
+
+    @property
+    def running(self) -> bool:
+        """Whether the day is running (time moves on); False before the first tick and after
+        the day's last one."""
+        with self._lock:
+            return self._running

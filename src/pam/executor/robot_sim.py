@@ -35,19 +35,42 @@ CONTROL_DT = 0.05  # the 20 Hz control period, in simulated seconds
 
 
 class RobotSimWorld:
-    """The executor's view of robot_sim's scene (the latest SceneState)."""
+    """The executor's view of robot_sim's scene: the tracker's reports on the bus.
 
-    def __init__(self, session: zenoh.Session, robot: str) -> None:
+    Like System 2 it sees only what perception publishes, noise included; an object's
+    place is believed once it has been reported for ``settle_s`` (a glitch does not make
+    a finished task look like it disturbed something). What the arm may really grasp is
+    the simulator's own check (it refuses what the person holds).
+    """
+
+    def __init__(self, session: zenoh.Session, robot: str, settle_s: float = 1.0) -> None:
         self._lock = threading.Lock()
         self._objects: dict[str, Any] = {}
+        self._places: dict[str, str] = {}  # the settled place of each object
+        self._pending: dict[str, tuple[str, float]] = {}
+        self.settle_s = settle_s
         self._seen = threading.Event()
         self._sub = subscribe(
             session, keys.SCENE_STATE.key(robot), perception_pb2.SceneState, self._on_state
         )
 
     def _on_state(self, msg: perception_pb2.SceneState) -> None:
+        t = msg.time.t_s
         with self._lock:
             self._objects = {o.name: o for o in msg.objects}
+            for name, o in self._objects.items():
+                place = _PLACE.get(o.place, "desk")
+                known = self._places.get(name)
+                if known is None or place == known:
+                    self._places[name] = place
+                    self._pending.pop(name, None)
+                    continue
+                since = self._pending.get(name)
+                if since is None or since[0] != place:
+                    self._pending[name] = (place, t)
+                elif t - since[1] + 1e-9 >= self.settle_s:
+                    self._places[name] = place
+                    del self._pending[name]
         self._seen.set()
 
     def wait(self, timeout: float) -> bool:
@@ -59,8 +82,7 @@ class RobotSimWorld:
 
     def place_of(self, name: str) -> str:
         with self._lock:
-            o = self._objects.get(name)
-        return "gone" if o is None else _PLACE.get(o.place, "desk")
+            return self._places.get(name, "gone")
 
     def pose_of(self, name: str) -> np.ndarray:
         with self._lock:
@@ -162,6 +184,9 @@ class RobotSimRuntime:
             return policy.outcome
         t_end = self.time + CONTROL_DT
         while self.clock.now() < t_end:
+            if not self.clock.running:  # the day ended (robot_sim stopped its clock)
+                policy.outcome = Outcome(False, "the day ended before the task was done", 0.0)
+                return policy.outcome
             time.sleep(0.002)
         goal = DESTINATION_PLACE.get(_location(policy.task.text), "")
         if self.world.place_of(policy.task.object_name) == goal:

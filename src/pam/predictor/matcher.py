@@ -98,16 +98,19 @@ class Embedder:
         self.misses = 0
 
     def embed(self, texts: Sequence[str]) -> np.ndarray:
-        """A (len(texts), dim) float32 array of unit vectors; unseen texts are encoded in one batch."""
+        """A (len(texts), dim) float32 array of unit vectors; unseen texts are encoded now."""
         with self._lock:
             missing = list(dict.fromkeys(t for t in texts if t not in self._cache))
             self.misses += len(missing)
             self.hits += len(texts) - len(missing)
             if missing:
                 model = self._model or shared_model()
-                vecs = model.encode(missing, normalize_embeddings=True, convert_to_numpy=True)
-                for text, vec in zip(missing, vecs, strict=True):
-                    self._cache[text] = vec.astype(np.float32)
+                # One text at a time: a batch pads its texts to a common length, and the
+                # vector of a text would then depend (in its last bits) on its batch mates,
+                # so the same day could score differently after another one.
+                for text in missing:
+                    vec = model.encode([text], normalize_embeddings=True, convert_to_numpy=True)
+                    self._cache[text] = vec[0].astype(np.float32)
             out = []
             for t in texts:
                 self._cache.move_to_end(t)

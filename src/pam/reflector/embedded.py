@@ -120,7 +120,6 @@ class EmbeddedReflector:
         self.catalog = catalog
         self.embedder = embedder or Embedder()
         self.threshold = threshold
-        self._notes: list[str] = []
 
     # --- the Reflector protocol ---------------------------------------------------------
 
@@ -128,9 +127,10 @@ class EmbeddedReflector:
         start = time.perf_counter()
         if day.catalog.actions != self.catalog.actions:
             return Reflection(prior, error="bad_input: the day's task catalogue is not this one")
-        memory = _Day(self, day).reflect(prior)
+        work = _Day(self, day)
+        memory = work.reflect(prior)
         return Reflection(
-            memory, reasoning="\n".join(self._notes), wall_s=time.perf_counter() - start
+            memory, reasoning="\n".join(work.notes), wall_s=time.perf_counter() - start
         )
 
     def task_of(self, name: str, location: str) -> int | None:
@@ -148,8 +148,7 @@ class _Day:
         self.day = day
         self.kind = owner.kind
         self.catalog = owner.catalog
-        self.notes = owner._notes
-        self.notes.clear()
+        self.notes: list[str] = []  # what the reflection did and why (its reasoning trace)
         self.vocab = Vocabulary(owner.catalog, [o for e in day.events for o in e.objects])
         self.profiles = {id(e): profile_event(e, self.vocab) for e in day.events}
         self.events = sorted(
