@@ -33,6 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--skip-stack", action="store_true", help="only the evaluation")
     p.add_argument("--skip-eval", action="store_true", help="only the live stack")
+    p.add_argument(
+        "--perception",
+        choices=("realistic", "perfect"),
+        default="realistic",
+        help="what the live stack's perception reports: a realistic module's noisy events and "
+        "scene state (default) or the simulator's truth (to attribute a drop to noise)",
+    )
     p.add_argument("--eval-seeds", type=int, default=3, help="seeds of the evaluation (default 3)")
     p.set_defaults(func=run)
 
@@ -51,7 +58,9 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.monotonic()
         try:
             run_stack(
-                DemoConfig(out=out / "stack", days=args.days, rate=args.rate),
+                DemoConfig(
+                    out=out / "stack", days=args.days, rate=args.rate, perception=args.perception
+                ),
                 echo=lambda s: print(s, flush=True),
             )
         except RuntimeError as exc:

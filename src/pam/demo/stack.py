@@ -40,6 +40,7 @@ class DemoConfig:
     dashboard: bool = True  # record a rerun .rrd of the run
     max_steps: int | None = None  # cut each day short after this many simulation ticks (tests)
     initial_memory: Path | None = None  # a memory file to start day 1 with (default: none)
+    perception: str = "realistic"  # what robot_sim puts on the bus: 'realistic' noise or 'perfect'
 
 
 class DecisionLog:
@@ -157,7 +158,7 @@ class Stack:
         """Play day ``d`` with robot_sim (a process of its own); its ground-truth folder."""
         c = self.cfg
         args = ["serve", "robot_sim", "--routine", c.routine, "--day", str(d), "--days", "1",
-                "--seed", str(c.seed), "--rate", str(c.rate), "--out", str(c.out / "days"), *self.zargs()]  # fmt: skip
+                "--seed", str(c.seed), "--rate", str(c.rate), "--out", str(c.out / "days"), "--perception", c.perception, *self.zargs()]  # fmt: skip
         if c.render:
             args += ["--render", c.render]
         if c.max_steps:

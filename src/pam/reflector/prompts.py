@@ -69,8 +69,8 @@ _CORE = """- Begin by listing, explicitly, every pick-and-place action the perso
 - Same-object triggers are forbidden. When a trigger shows the person already busy with an
   object (reaching for it, picking it up, pouring it), the rule's action must move a
   DIFFERENT object. "Person reaches for the jug" cannot start fetching the jug: the person
-  is getting it already and the robot would be late. "Person finishes pouring from the
-  kettle" can start fetching the jug, since the person is occupied with something else.
+  is getting it already and the robot would be late. "Person sets the saucepan down after
+  draining it" can start fetching the jug, since the person is occupied with something else.
 - Once the memory is in use, the person will count on the robot. A trigger such as "the
   person grabs X", "the person goes to get X" or "the person carries X over" may then never
   be seen, because the
