@@ -305,6 +305,34 @@ def test_transfer_findings(expected: bool) -> None:
     assert "day 1 gap -0.100" in f["evolving_recovers"].detail
 
 
+def _change_records(recovers: bool) -> list[dict[str, Any]]:
+    """A routine change on day 3 of 5: F1 drops on day 3, then recovers (or not)."""
+    exp = "change:pill_before_eating@3"
+    records = []
+    for seed in (0, 1):
+        for day in range(1, 6):
+            fsm = {1: 0.4, 2: 0.6, 3: 0.3, 4: 0.45, 5: 0.58 if recovers else 0.45}[day]
+            frozen = 0.4 if day < 3 else 0.2
+            for cond, f1 in (("fsm", fsm), ("fsm_frozen", frozen)):
+                records.append(
+                    _record(cond, day, seed, f1=f1, recall=f1, delay=3.0, experiment=exp)
+                )
+    return records
+
+
+@pytest.mark.parametrize("recovers", [True, False])
+def test_routine_change_findings(recovers: bool, tmp_path: Path) -> None:
+    doc = metrics_document(_change_records(recovers), {})
+    f = _by_name(check_findings(doc["aggregates"]), "change:pill_before_eating@3")
+    assert set(f) == {"change_evolving_recovers", "change_frozen_below"}
+    assert f["change_evolving_recovers"].holds is recovers
+    assert "day 2 (before the change) 0.600" in f["change_evolving_recovers"].detail
+    assert f["change_frozen_below"].holds is True
+    write_report(doc, tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    assert "The routine changes on day 3" in report and "`pill_before_eating`" in report
+
+
 def test_report_with_transfer_and_missing_pieces(tmp_path: Path) -> None:
     doc = metrics_document(_transfer_records(True, True), {})
     paths = write_report(doc, tmp_path)

@@ -142,3 +142,42 @@ def test_cli_compares_caption_banks_and_captions_alone(tmp_path, capsys):
     bad = ["eval", "--days-dir", str(tmp_path), "--captions", f"default,{heldout}",
            "--out", str(tmp_path / "x")]  # fmt: skip
     assert main(bad) == 2 and "need --routine" in capsys.readouterr().err
+
+
+def test_cli_routine_change(tmp_path, capsys):
+    argv = ["eval", "--routine", "scenario_a", "--days", "3", "--seeds", "1",
+            "--conditions", "fsm,fsm_frozen", "--change-on", "2", "--variant",
+            "pill_before_eating", "--out", str(tmp_path), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    exp = "change:pill_before_eating@2"
+    assert {r["experiment"] for r in doc["records"]} == {"main", exp}
+    variants = {r["day"]: r["variant"] for r in doc["records"] if r["experiment"] == exp}
+    assert variants == {1: "day1", 2: "pill_before_eating", 3: "pill_before_eating"}
+    assert {r["variant"] for r in doc["records"] if r["experiment"] == "main"} == {
+        "day1", "day2", "day3"
+    }  # fmt: skip
+    report = (tmp_path / "report.md").read_text()
+    assert "change_evolving_recovers" in report and "The routine changes on day 2" in report
+    # The changed days are the variant's: the medicine is taken in them, never in main's.
+    changed = load_day(tmp_path / "days" / "scenario_a" / "default" /
+                       "change-pill_before_eating-day2" / "seed_0" / "days" / "day_02")  # fmt: skip
+    assert changed.truth.annotation["variant"] == "pill_before_eating"
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--change-on", "3"], "go together"),
+        (["--change-on", "1", "--variant", "pill_before_eating"], "expected a day in 2..5"),
+        (["--change-on", "3", "--variant", "pill_befor_eating"], "did you mean"),
+        (["--change-on", "3", "--variant", "pill_before_eating", "--conditions", "lit"],
+         "has none of them"),
+    ],
+)  # fmt: skip
+def test_cli_routine_change_errors(tmp_path, capsys, extra, message):
+    out = tmp_path / "o"
+    assert main(["eval", "--routine", "scenario_a", "--out", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from pam.cli.main import EXIT_USAGE, CliError
@@ -25,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "run resumes where it stopped (same --out).",
         epilog="example: pam eval --routine scenario_a --days 5 --seeds 3 --out runs/a\n"
         "         pam eval --routine scenario_b --transfer-from scenario_a --out runs/a2b\n"
+        "         pam eval --routine scenario_a --change-on 3 --variant pill_before_eating --out runs/change\n"
         "         pam eval --days-dir my_days/ --conditions zero_shot,fsm --vlm-url http://gpu:8000/v1 --out runs/real",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -43,6 +45,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--conditions", help=CONDITIONS_HELP)
     p.add_argument(
         "--transfer-from", help="source routine for the transfer experiment (appendix D.2)"
+    )
+    p.add_argument(
+        "--change-on",
+        type=int,
+        metavar="DAY",
+        help="routine change (paper section 4.4): also run the memory conditions on a day "
+        "sequence that switches to --variant from this day on, as experiment "
+        "'change:<variant>@<DAY>' (generated days only)",
+    )
+    p.add_argument(
+        "--variant",
+        help="the routine-change variant for --change-on (one of the routine's variants, "
+        "e.g. pill_before_eating)",
     )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
@@ -176,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
     except (RoutineError, FileNotFoundError, KeyError) as exc:
         raise CliError(str(exc)) from None
 
+    change = _change(args, routine)
     if routine is None and len(variants) > 1:
         raise CliError("several caption banks, or --compare-caption-only, need --routine")
     recorded = None
@@ -190,11 +206,15 @@ def run(args: argparse.Namespace) -> int:
     predictor, reflector = _backends(args, backend)
     from pam.eval.runner import Evaluation
 
-    def chains_for(r, seed: int, seen: Perception = perception):
+    def chains_for(r, seed: int, seen: Perception = perception, names=None):
         if r is None:
             return recorded
         root = out / "days" / r.name / variant_slug(seen)
-        return generated_chain(r, args.days, seed, root, perception=seen, render=render)
+        if names is not None:  # the routine change: its own folder of days
+            root = root / f"change-{change.variant}-day{change.day}"
+        return generated_chain(
+            r, args.days, seed, root, perception=seen, render=render, variants=names
+        )
 
     n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
     if routine is None and args.seeds > 1 and backend == "embedded":
@@ -203,7 +223,12 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     conds = [MAIN[n] for n in names]
-    total = n_seeds * args.days * (len(conds) * len(variants) + (5 if source is not None else 0))
+    change_conds = [MAIN[n] for n in names if n in CHANGE_CONDITIONS] if change else []
+    total = (
+        n_seeds
+        * args.days
+        * (len(conds) * len(variants) + len(change_conds) + (5 if source is not None else 0))
+    )
     bar = _progress(total, args.quiet)
     start = time.perf_counter()
     frames = needs_frames
@@ -227,6 +252,15 @@ def run(args: argparse.Namespace) -> int:
                         chain.days,
                         frames=frames and cond.predictor == "event_driven" or backend == "vlm",
                     )
+            if change_conds:
+                ch = Evaluation(
+                    out, store, predictor, reflector, experiment=change.experiment,
+                    progress=bar.update,
+                )  # fmt: skip
+                chain = chains_for(routine, seed, names=change.day_variants(routine, args.days))
+                for cond in change_conds:
+                    bar.set_description(f"seed {seed} {change.experiment} {cond.name}")
+                    ch.run_chain(cond, seed, chain.training, chain.days, frames=backend == "vlm")
             chain = chains_for(routine, seed)
             if source is not None:
                 src_chain = chains_for(source, seed)
@@ -257,6 +291,57 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
         store.close()
     return _write(out, args, backend, variants, render, time.perf_counter() - start)
+
+
+# The conditions the routine-change experiment runs (those of --conditions among them):
+# the evolving memories that should adapt, the frozen one that should not, and zero-shot
+# for reference.
+CHANGE_CONDITIONS = ("zero_shot", "list", "fsm", "fsm_frozen")
+
+
+@dataclass(frozen=True)
+class RoutineChange:
+    """Days ``day``..N switch to ``variant`` (the paper's routine change, section 4.4)."""
+
+    day: int
+    variant: str
+
+    @property
+    def experiment(self) -> str:
+        return f"change:{self.variant}@{self.day}"
+
+    def day_variants(self, routine, n_days: int) -> list[str]:
+        return [
+            routine.day_variant(d) if d < self.day else self.variant for d in range(1, n_days + 1)
+        ]
+
+
+def _change(args, routine) -> RoutineChange | None:
+    """--change-on/--variant, checked against the routine before anything runs."""
+    if args.change_on is None and args.variant is None:
+        return None
+    if args.change_on is None or args.variant is None:
+        raise CliError("--change-on and --variant go together")
+    if routine is None:
+        raise CliError("--change-on needs --routine (the changed days are generated)")
+    if not 2 <= args.change_on <= args.days:
+        raise CliError(
+            f"--change-on: expected a day in 2..{args.days} (--days), got {args.change_on}"
+        )
+    if args.variant not in routine.variants:
+        from pam.sim.routine import did_you_mean
+
+        raise CliError(
+            f"--variant: {routine.name} has no variant {args.variant!r}"
+            f"{did_you_mean(args.variant, routine.variants)}"
+        )
+    from pam.eval.conditions import parse_conditions
+
+    if not set(CHANGE_CONDITIONS) & set(parse_conditions(args.conditions)):
+        raise CliError(
+            f"--change-on runs {', '.join(CHANGE_CONDITIONS)}; --conditions has none of them"
+        )
+    return RoutineChange(args.change_on, args.variant)
 
 
 def perception_variants(
@@ -353,6 +438,8 @@ def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> in
         "seeds": args.seeds,
         "conditions": args.conditions,
         "transfer_from": args.transfer_from,
+        "change_on": args.change_on,
+        "change_variant": args.variant,
         "backend": backend,
         "vlm_model": args.vlm_model if backend == "vlm" else None,
         "noise": variants[0][1].noise.to_json(),

@@ -28,6 +28,15 @@ Transfer (appendix D.2), per direction:
   days than the zero-shot predictor.
 - ``evolving_recovers``: the source memory that keeps evolving comes within
   ``TRANSFER_MARGIN`` of (or above) the scratch-evolving memory's F1 on day 2 or 3.
+
+Routine change (section 4.4; experiment ``change:<variant>@<day>``, the routine switching
+to ``<variant>`` on day D):
+
+- ``change_evolving_recovers``: FSM memory's F1 ``CHANGE_AFTER`` days after the change
+  (day D+2) is within ``CHANGE_MARGIN`` of (or above) its F1 on day D-1, the last day
+  before the change.
+- ``change_frozen_below``: on that day the memory frozen after day 1 has a lower F1 than
+  the FSM memory that kept evolving.
 """
 
 from __future__ import annotations
@@ -44,6 +53,8 @@ LAST_DAYS = 2  # "the last days" for the saturation comparison
 TRANSFER_MARGIN = 0.05  # "within a small margin" of the scratch-evolving F1
 RECOVERY_DAYS = (2, 3)  # "by day 2-3"
 BASELINES = ("zero_shot", "event_driven", "lit")
+CHANGE_MARGIN = 0.05  # "within 0.05 of its pre-change F1"
+CHANGE_AFTER = 2  # "two days after the change"
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,8 @@ CLAIMS: dict[str, str] = {
     "frozen_plateaus": "FSM memory frozen after day 1 plateaus",
     "stale_frozen_hurts": "A stale frozen source memory falls below zero-shot",
     "evolving_recovers": "An evolving source memory catches up with scratch by day 2-3",
+    "change_evolving_recovers": "After a routine change the evolving memory recovers in two days",
+    "change_frozen_below": "After a routine change the frozen memory stays below the evolving one",
 }
 
 
@@ -276,6 +289,54 @@ def _transfer_findings(
     return out
 
 
+def change_day(experiment: str) -> int | None:
+    """D of 'change:<variant>@<D>' (None for any other experiment)."""
+    if not experiment.startswith("change:") or "@" not in experiment:
+        return None
+    try:
+        return int(experiment.rsplit("@", 1)[1])
+    except ValueError:
+        return None
+
+
+def _change_findings(
+    by: dict[str, list[dict[str, Any]]], experiment: str, scenario: str
+) -> list[Finding]:
+    out: list[Finding] = []
+
+    def add(name: str, holds: bool | None, detail: str) -> None:
+        out.append(_finding(name, holds, detail, experiment, scenario))
+
+    d = change_day(experiment)
+    fsm = _by_day(by.get("fsm", []), "f1")
+    frozen = _by_day(by.get("fsm_frozen", []), "f1")
+    if d is None:
+        add("change_evolving_recovers", None, f"no change day in {experiment!r}")
+        return out
+    before, after = d - 1, d + CHANGE_AFTER
+    if before in fsm and after in fsm:
+        gap = fsm[after] - fsm[before]
+        add(
+            "change_evolving_recovers",
+            gap >= -CHANGE_MARGIN,
+            f"FSM F1 day {before} (before the change) {_f(fsm[before])} -> day {d} "
+            f"{_f(fsm.get(d))} -> day {after} {_f(fsm[after])}, gap {gap:+.3f} "
+            f"(holds: gap >= -{CHANGE_MARGIN})",
+        )
+    else:
+        add("change_evolving_recovers", None, f"needs fsm on days {before} and {after}")
+    if after in fsm and after in frozen:
+        add(
+            "change_frozen_below",
+            frozen[after] < fsm[after],
+            f"F1 day {after}: fsm_frozen {_f(frozen[after])} vs fsm {_f(fsm[after])} "
+            "(holds: frozen lower)",
+        )
+    else:
+        add("change_frozen_below", None, f"needs fsm and fsm_frozen on day {after}")
+    return out
+
+
 def check_findings(aggregates: Iterable[dict[str, Any]]) -> list[Finding]:
     """Every finding for every experiment x scenario in ``aggregates`` (main ones first)."""
     aggregates = list(aggregates)
@@ -288,6 +349,8 @@ def check_findings(aggregates: Iterable[dict[str, Any]]) -> list[Finding]:
         by = select(aggregates, exp, scen)
         if exp.startswith("transfer:"):
             out.extend(_transfer_findings(by, exp, scen))
+        elif exp.startswith("change:"):
+            out.extend(_change_findings(by, exp, scen))
         else:
             out.extend(_main_findings(by, exp, scen))
     return out

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from pam.eval import plots
-from pam.eval.findings import Finding, check_findings
+from pam.eval.findings import Finding, change_day, check_findings
 from pam.eval.plots import diff_from_dict
 from pam.memory import codec
 from pam.memory.diff import MemoryDiff
@@ -338,6 +338,14 @@ def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
             ]
         slug = _slug(f"{exp}_{scen}")
         md += [f"## {exp} / {scen}", ""]
+        if change_day(exp) is not None:
+            variant = exp.split(":", 1)[1].rsplit("@", 1)[0]
+            md += [
+                f"The routine changes on day {change_day(exp)}: from then on every day follows "
+                f"the variant `{variant}` (paper section 4.4). Days before it are the main "
+                "experiment's routine; the memory is never reset.",
+                "",
+            ]
         days_png = plots.plot_days(aggregates, exp, scen, out_dir / f"days_{slug}.png")
         task_png = plots.plot_per_task(aggregates, exp, scen, out_dir / f"per_task_{slug}.png")
         written += [days_png, task_png]
