@@ -181,3 +181,28 @@ def test_cli_routine_change_errors(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_jobs_do_not_change_the_result(tmp_path):
+    """Two worker processes give the records one process gives (timings aside)."""
+    docs = []
+    for jobs in (1, 2):
+        out = tmp_path / f"jobs{jobs}"
+        argv = ["eval", "--routine", "scenario_b", "--days", "2", "--seeds", "2", "--conditions",
+                "zero_shot,fsm", "--jobs", str(jobs), "--out", str(out), "--quiet", "--no-report"]  # fmt: skip
+        assert main(argv) == 0
+        docs.append(json.loads((out / "metrics.json").read_text()))
+    volatile = {"wall_s", "reflect_s"}
+    one, two = (
+        [{k: v for k, v in r.items() if k not in volatile} for r in d["records"]] for d in docs
+    )
+    assert len(one) == 8 and one == two
+    # Each chain wrote its own memory versions, the same in both runs.
+    for jobs in (1, 2):
+        store = SqliteMemoryStore(tmp_path / f"jobs{jobs}" / "memory.db")
+        for seed in (0, 1):
+            key = MemoryKey(user=f"eval-seed{seed}", name="main-scenario_b-fsm")
+            assert [i.reason for i in store.history(key)] == [
+                "memory for day 1", "memory for day 2", "memory for day 3"
+            ]  # fmt: skip
+        store.close()

@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 from pam.cli.main import EXIT_USAGE, CliError
@@ -124,6 +123,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="frame size WxH for generated days (default 96x72 when a condition needs frames)",
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="worker processes (default: the cores, up to 4, for the embedded backend with "
+        "several seeds; else 1); the results do not depend on it",
+    )
     p.add_argument("--no-report", action="store_true", help="write metrics.json only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -151,14 +157,15 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from pam.day import DayFormatError
-    from pam.eval.conditions import MAIN, parse_conditions, transfer_conditions
-    from pam.eval.datasets import EVAL_NOISE, folder_chain, generated_chain
+    from pam.eval.conditions import parse_conditions
+    from pam.eval.datasets import EVAL_NOISE, folder_chain
     from pam.sim.captions import CaptionBankError
-    from pam.sim.perception import Perception
     from pam.sim.routine import RoutineError, load_routine
 
     if args.days < 1 or args.seeds < 1:
         raise CliError("--days and --seeds must be at least 1")
+    if args.jobs is not None and args.jobs < 1:
+        raise CliError(f"--jobs: expected at least 1, got {args.jobs}")
     try:
         names = parse_conditions(args.conditions)
     except ValueError as exc:
@@ -182,7 +189,6 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--captions: {exc}") from None
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    perception = variants[0][1]
     needs_frames = backend == "vlm" or "event_driven" in names
     render = _render(args, needs_frames)
     try:
@@ -200,123 +206,45 @@ def run(args: argparse.Namespace) -> int:
             recorded = folder_chain(args.days_dir, args.days)
         except (DayFormatError, FileNotFoundError) as exc:
             raise CliError(f"--days-dir: {exc}") from None
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    store = _store(args, out)
-    predictor, reflector = _backends(args, backend)
-    from pam.eval.runner import Evaluation
-
-    def chains_for(r, seed: int, seen: Perception = perception, names=None):
-        if r is None:
-            return recorded
-        root = out / "days" / r.name / variant_slug(seen)
-        if names is not None:  # the routine change: its own folder of days
-            root = root / f"change-{change.variant}-day{change.day}"
-        return generated_chain(
-            r, args.days, seed, root, perception=seen, render=render, variants=names
-        )
-
     n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
     if routine is None and args.seeds > 1 and backend == "embedded":
         print(
             "pam eval: recorded days and a deterministic backend: one seed is enough",
             file=sys.stderr,
         )
-    conds = [MAIN[n] for n in names]
-    change_conds = [MAIN[n] for n in names if n in CHANGE_CONDITIONS] if change else []
-    total = (
-        n_seeds
-        * args.days
-        * (len(conds) * len(variants) + len(change_conds) + (5 if source is not None else 0))
+    from pam.eval.plan import EvalPlan, default_jobs, run_plan
+
+    out: Path = args.out
+    plan = EvalPlan(
+        out=out,
+        days=args.days,
+        seeds=n_seeds,
+        backend=backend,
+        conditions=tuple(names),
+        variants=tuple(variants),
+        render=render,
+        needs_frames=needs_frames,
+        routine=routine,
+        source=source,
+        change=change,
+        recorded=recorded,
+        memory_addr=args.memory_addr,
+        vlm={"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
+        if backend == "vlm"
+        else {},
     )
-    bar = _progress(total, args.quiet)
+    jobs = args.jobs if args.jobs is not None else default_jobs(plan)
+    out.mkdir(parents=True, exist_ok=True)
+    bar = _progress(plan.total_days(), args.quiet)
     start = time.perf_counter()
-    frames = needs_frames
     try:
-        runs = [
-            (
-                Evaluation(out, store, predictor, reflector, experiment=exp, progress=bar.update),
-                seen,
-            )
-            for exp, seen in variants
-        ]
-        for seed in range(n_seeds):
-            for run_, seen in runs:
-                chain = chains_for(routine, seed, seen)
-                for cond in conds:
-                    bar.set_description(f"seed {seed} {run_.experiment} {cond.name}")
-                    run_.run_chain(
-                        cond,
-                        seed,
-                        chain.training,
-                        chain.days,
-                        frames=frames and cond.predictor == "event_driven" or backend == "vlm",
-                    )
-            if change_conds:
-                ch = Evaluation(
-                    out, store, predictor, reflector, experiment=change.experiment,
-                    progress=bar.update,
-                )  # fmt: skip
-                chain = chains_for(routine, seed, names=change.day_variants(routine, args.days))
-                for cond in change_conds:
-                    bar.set_description(f"seed {seed} {change.experiment} {cond.name}")
-                    ch.run_chain(cond, seed, chain.training, chain.days, frames=backend == "vlm")
-            chain = chains_for(routine, seed)
-            if source is not None:
-                src_chain = chains_for(source, seed)
-                pre = Evaluation(
-                    out,
-                    store,
-                    predictor,
-                    reflector,
-                    experiment=f"source:{source.name}",
-                    progress=bar.update,
-                )
-                src_mem = pre.run_chain(
-                    MAIN["fsm"], seed, src_chain.training, src_chain.days, frames=backend == "vlm"
-                ).final_memory
-                dst = routine.name if routine else "days"
-                tr = Evaluation(
-                    out,
-                    store,
-                    predictor,
-                    reflector,
-                    experiment=f"transfer:{source.name}->{dst}",
-                    progress=bar.update,
-                )
-                for cond in transfer_conditions(src_mem, source.name):
-                    bar.set_description(f"seed {seed} transfer {cond.name}")
-                    tr.run_chain(cond, seed, chain.training, chain.days, frames=backend == "vlm")
+        run_plan(plan, jobs, bar)
     finally:
         bar.close()
-        store.close()
     return _write(out, args, backend, variants, render, time.perf_counter() - start)
 
 
-# The conditions the routine-change experiment runs (those of --conditions among them):
-# the evolving memories that should adapt, the frozen one that should not, and zero-shot
-# for reference.
-CHANGE_CONDITIONS = ("zero_shot", "list", "fsm", "fsm_frozen")
-
-
-@dataclass(frozen=True)
-class RoutineChange:
-    """Days ``day``..N switch to ``variant`` (the paper's routine change, section 4.4)."""
-
-    day: int
-    variant: str
-
-    @property
-    def experiment(self) -> str:
-        return f"change:{self.variant}@{self.day}"
-
-    def day_variants(self, routine, n_days: int) -> list[str]:
-        return [
-            routine.day_variant(d) if d < self.day else self.variant for d in range(1, n_days + 1)
-        ]
-
-
-def _change(args, routine) -> RoutineChange | None:
+def _change(args, routine):
     """--change-on/--variant, checked against the routine before anything runs."""
     if args.change_on is None and args.variant is None:
         return None
@@ -336,11 +264,14 @@ def _change(args, routine) -> RoutineChange | None:
             f"{did_you_mean(args.variant, routine.variants)}"
         )
     from pam.eval.conditions import parse_conditions
+    from pam.eval.plan import CHANGE_CONDITIONS
 
     if not set(CHANGE_CONDITIONS) & set(parse_conditions(args.conditions)):
         raise CliError(
             f"--change-on runs {', '.join(CHANGE_CONDITIONS)}; --conditions has none of them"
         )
+    from pam.eval.plan import RoutineChange
+
     return RoutineChange(args.change_on, args.variant)
 
 
@@ -375,40 +306,6 @@ def variant_slug(perception) -> str:
     return f"{name}{'' if perception.structured else '-caption-only'}"
 
 
-def _store(args, out: Path):
-    if args.memory_addr:
-        from pam.memory.client import RemoteMemoryStore
-
-        return RemoteMemoryStore(args.memory_addr)
-    from pam.memory.sqlite_store import SqliteMemoryStore
-
-    return SqliteMemoryStore(out / "memory.db")
-
-
-def _backends(args, backend: str):
-    """The predictor and reflector factories the evaluation calls, for one backend."""
-    from pam.eval.runner import default_predictor
-    from pam.predictor.factory import make_predictor
-    from pam.reflector.factory import make_reflector
-    from pam.vlm.chat import VlmConfig
-
-    if backend == "embedded":
-        from pam.predictor.matcher import Embedder
-
-        embedder = Embedder()
-        return default_predictor(embedder), lambda kind, cat: make_reflector(
-            kind, cat, embedder=embedder
-        )
-    kw = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
-    cfg, rcfg = VlmConfig(**kw), VlmConfig.for_reflector(**kw)
-
-    def predictor(cond, catalog, memory):
-        baseline = None if cond.predictor == "memory" else cond.predictor
-        return make_predictor(catalog, memory, backend="vlm", baseline=baseline, vlm=cfg)
-
-    return predictor, lambda kind, cat: make_reflector(kind, cat, backend="vlm", vlm=rcfg)
-
-
 class _NoBar:
     def update(self, n: int = 1) -> None: ...
     def set_description(self, text: str) -> None: ...
@@ -425,12 +322,13 @@ def _progress(total: int, quiet: bool):
 
 def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> int:
     from pam.eval.aggregate import metrics_document
+    from pam.eval.plan import sort_records
 
-    records = [
+    records = sort_records(
         json.loads(line)
         for line in (out / "records.jsonl").read_text().splitlines()
         if line.strip()
-    ]
+    )
     config = {
         "routine": args.routine,
         "days_dir": str(args.days_dir) if args.days_dir else None,

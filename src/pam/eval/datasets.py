@@ -9,6 +9,7 @@ present, else its first day (then also an evaluation day, which the report says)
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +33,64 @@ class DayChain:
     training_is_day1: bool = False
 
 
+@dataclass(frozen=True)
+class DaySpec:
+    """One day of a generated chain: where it lives and how it is drawn."""
+
+    folder: Path  # the chain's training/ or days/ folder; the day is folder/day_NN
+    day: int
+    seed: int
+    variant: str
+
+    @property
+    def path(self) -> Path:
+        return self.folder / f"day_{self.day:02d}"
+
+
+def chain_specs(
+    routine: Routine, n_days: int, seed: int, root: Path, variants: list[str] | None = None
+) -> tuple[DaySpec, tuple[DaySpec, ...]]:
+    """The training day and days 1..N of seed ``seed`` under ``root/seed_<s>``."""
+    base = Path(root) / f"seed_{seed}"
+    names = [
+        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d)
+        for d in range(1, n_days + 1)
+    ]
+    training = DaySpec(base / "training", 1, seed + TRAINING_SEED_OFFSET, routine.day_variant(1))
+    days = tuple(DaySpec(base / "days", d, seed, names[d - 1]) for d in range(1, n_days + 1))
+    return training, days
+
+
+def ensure_day(
+    routine: Routine,
+    spec: DaySpec,
+    *,
+    perception: Perception = EVAL_PERCEPTION,
+    render: RenderConfig | None = None,
+) -> Day:
+    """The day of ``spec``: read back when it is already there as asked, else generated."""
+    if spec.path.exists():
+        try:
+            loaded = load_day(spec.path, check_frames=render is not None)
+            if (loaded.rendered or render is None) and loaded.meta.get(
+                "perception"
+            ) == perception.to_json():
+                return loaded
+        except DayFormatError:
+            pass  # an older or broken folder, or other perception: write it again
+        shutil.rmtree(spec.path)
+    generate_day(
+        routine,
+        spec.day,
+        spec.seed,
+        spec.folder,
+        render=render,
+        perception=perception,
+        variant=spec.variant,
+    )
+    return load_day(spec.path, check_frames=render is not None)
+
+
 def generated_chain(
     routine: Routine | str | Path,
     n_days: int,
@@ -45,34 +104,11 @@ def generated_chain(
     """Generate (or reuse) ``root/seed_<s>/{training,days}/day_NN``."""
     if not isinstance(routine, Routine):
         routine = load_routine(routine)
-    base = Path(root) / f"seed_{seed}"
-
-    def day(folder: Path, d: int, day_seed: int, variant: str) -> Day:
-        path = folder / f"day_{d:02d}"
-        if path.exists():
-            try:
-                loaded = load_day(path, check_frames=render is not None)
-                if (loaded.rendered or render is None) and loaded.meta.get(
-                    "perception"
-                ) == perception.to_json():
-                    return loaded
-            except DayFormatError:
-                pass  # an older or broken folder, or other perception: write it again
-            import shutil
-
-            shutil.rmtree(path)
-        generate_day(
-            routine, d, day_seed, folder, render=render, perception=perception, variant=variant
-        )
-        return load_day(path, check_frames=render is not None)
-
-    names = [
-        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d)
-        for d in range(1, n_days + 1)
-    ]
-    training = day(base / "training", 1, seed + TRAINING_SEED_OFFSET, routine.day_variant(1))
-    days = tuple(day(base / "days", d, seed, names[d - 1]) for d in range(1, n_days + 1))
-    return DayChain(training=training, days=days)
+    training, days = chain_specs(routine, n_days, seed, root, variants)
+    return DayChain(
+        training=ensure_day(routine, training, perception=perception, render=render),
+        days=tuple(ensure_day(routine, d, perception=perception, render=render) for d in days),
+    )
 
 
 def folder_chain(root: Path, n_days: int | None = None) -> DayChain:

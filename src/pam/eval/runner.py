@@ -11,6 +11,7 @@ run that is interrupted resumes where it stopped: finished days are read back fr
 
 from __future__ import annotations
 
+import fcntl
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -173,6 +174,17 @@ class Evaluation:
                     done[(r["experiment"], r["condition"], r["seed"], r["day"])] = r
         return done
 
+    def _append(self, rec: dict[str, Any]) -> None:
+        """One record, whole, even with other processes appending (``pam eval --jobs``)."""
+        line = (json.dumps(rec) + "\n").encode()
+        with self.records_path.open("ab") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                fh.write(line)
+                fh.flush()
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
     def _key(self, cond: Condition, seed: int, scenario: str) -> MemoryKey:
         return MemoryKey(
             user=f"eval-seed{seed}",
@@ -270,8 +282,7 @@ class Evaluation:
             elif cond.memory_kind and memory is not None:
                 self._save(key, memory, d + 1)  # frozen: the same memory again
             rec["reflect_s"] = reflect_s
-            with self.records_path.open("a") as fh:
-                fh.write(json.dumps(rec) + "\n")
+            self._append(rec)
             self.done[rec_key] = rec
             result.records.append(rec)
             previous = memory

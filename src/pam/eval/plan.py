@@ -1,0 +1,379 @@
+"""What one `pam eval` run does, cut into jobs that run on one core or several.
+
+A run is a list of chains: (experiment, condition, seed) replayed over that seed's days.
+Chains do not share anything but their days, which are generated first, once each; so
+the run goes in three phases, each a set of independent jobs:
+
+1. every generated day that is not already on disk (a day ~ one simulated morning);
+2. every chain of the main experiment, the other perception variants, the routine
+   change and the transfer's source;
+3. the transfer's chains, which start from the source chain's last memory.
+
+``--jobs N`` runs each phase's jobs on N worker processes (spawned, one embedding model
+each, one torch thread each); ``--jobs 1`` runs them in this process, in the same order.
+The result does not depend on N: every chain writes its own memory key, records are
+appended whole under a file lock and sorted when the run is written, and embeddings are
+computed on one thread everywhere in the evaluation.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import queue as queue_mod
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pam.eval.conditions import MAIN, Condition, transfer_conditions
+from pam.eval.datasets import DayChain, DaySpec, chain_specs, ensure_day
+
+# The conditions the routine-change experiment runs (those of --conditions among them):
+# the evolving memories that should adapt, the frozen one that should not, and zero-shot
+# for reference.
+CHANGE_CONDITIONS = ("zero_shot", "list", "fsm", "fsm_frozen")
+
+
+@dataclass(frozen=True)
+class RoutineChange:
+    """Days ``day``..N switch to ``variant`` (the paper's routine change, section 4.4)."""
+
+    day: int
+    variant: str
+
+    @property
+    def experiment(self) -> str:
+        return f"change:{self.variant}@{self.day}"
+
+    def day_variants(self, routine, n_days: int) -> list[str]:
+        return [
+            routine.day_variant(d) if d < self.day else self.variant for d in range(1, n_days + 1)
+        ]
+
+
+@dataclass(frozen=True)
+class EvalPlan:
+    """Everything a worker needs to run any job of the run (picklable)."""
+
+    out: Path
+    days: int
+    seeds: int
+    backend: str  # 'embedded' or 'vlm'
+    conditions: tuple[str, ...]
+    variants: tuple[tuple[str, Any], ...]  # (experiment, Perception); the first is 'main'
+    render: Any = None  # RenderConfig, when a condition needs frames
+    needs_frames: bool = False
+    routine: Any = None  # Routine; None for recorded days
+    source: Any = None  # Routine of the transfer's source
+    change: RoutineChange | None = None
+    recorded: DayChain | None = None
+    memory_addr: str | None = None
+    vlm: dict[str, str] = field(default_factory=dict)  # base_url, model, api_key
+
+    # -- the chains ----------------------------------------------------------------------
+
+    def root(self, routine, perception, change: bool = False) -> Path:
+        from pam.eval.cli import variant_slug
+
+        root = self.out / "days" / routine.name / variant_slug(perception)
+        if change:  # the routine change: its own folder of days
+            assert self.change is not None
+            root = root / f"change-{self.change.variant}-day{self.change.day}"
+        return root
+
+    def specs(self, key: ChainKey) -> tuple[Any, Any, DaySpec, tuple[DaySpec, ...]]:
+        """(routine, perception, training spec, day specs) of a chain's days."""
+        perception = dict(self.variants)[key.perception]
+        routine = self.source if key.source else self.routine
+        names = None
+        if key.change:
+            assert self.change is not None
+            names = self.change.day_variants(routine, self.days)
+        root = self.root(routine, perception, key.change)
+        training, days = chain_specs(routine, self.days, key.seed, root, names)
+        return routine, perception, training, days
+
+    def frames_for(self, cond: Condition) -> bool:
+        return self.backend == "vlm" or (self.needs_frames and cond.predictor == "event_driven")
+
+    def chain_jobs(self, seed: int) -> list[ChainJob]:
+        """Phase 2: the chains of one seed that need no other chain."""
+        names = self.conditions
+        jobs = [
+            ChainJob(exp, name, ChainKey(seed, exp)) for exp, _ in self.variants for name in names
+        ]
+        if self.change is not None:
+            jobs += [
+                ChainJob(self.change.experiment, n, ChainKey(seed, "main", change=True))
+                for n in names
+                if n in CHANGE_CONDITIONS
+            ]
+        if self.source is not None:
+            jobs.append(
+                ChainJob(f"source:{self.source.name}", "fsm", ChainKey(seed, "main", source=True))
+            )
+        return jobs
+
+    def transfer_experiment(self) -> str:
+        dst = self.routine.name if self.routine is not None else "days"
+        return f"transfer:{self.source.name}->{dst}"
+
+    def total_days(self) -> int:
+        """Day replays in the whole run (the progress bar's total)."""
+        per_seed = len(self.chain_jobs(0)) + (4 if self.source is not None else 0)
+        return self.seeds * self.days * per_seed
+
+
+@dataclass(frozen=True)
+class ChainKey:
+    """Which days a chain runs on."""
+
+    seed: int
+    perception: str  # the experiment of the perception variant ('main', 'wording:x', ...)
+    change: bool = False
+    source: bool = False
+
+
+@dataclass(frozen=True)
+class ChainJob:
+    experiment: str
+    condition: str
+    days: ChainKey
+    start: Any = None  # transfer: the source chain's last Memory
+
+
+# -- what a worker does ------------------------------------------------------------------
+
+_WORKER: dict[str, Any] = {}
+
+
+def _backends(plan: EvalPlan):
+    """This process's predictor and reflector factories (one embedding model per process)."""
+    cached = _WORKER.get("backends")
+    if cached is not None and cached[0] == (plan.backend, tuple(sorted(plan.vlm.items()))):
+        return cached[1]
+    from pam.eval.runner import default_predictor
+    from pam.predictor.factory import make_predictor
+    from pam.reflector.factory import make_reflector
+
+    if plan.backend == "embedded":
+        from pam.predictor.matcher import Embedder
+
+        embedder = Embedder()
+        made = (
+            default_predictor(embedder),
+            lambda kind, cat: make_reflector(kind, cat, embedder=embedder),
+        )
+    else:
+        from pam.vlm.chat import VlmConfig
+
+        cfg, rcfg = VlmConfig(**plan.vlm), VlmConfig.for_reflector(**plan.vlm)
+
+        def predictor(cond, catalog, memory):
+            baseline = None if cond.predictor == "memory" else cond.predictor
+            return make_predictor(catalog, memory, backend="vlm", baseline=baseline, vlm=cfg)
+
+        made = predictor, lambda kind, cat: make_reflector(kind, cat, backend="vlm", vlm=rcfg)
+    _WORKER["backends"] = ((plan.backend, tuple(sorted(plan.vlm.items()))), made)
+    return made
+
+
+def open_store(plan: EvalPlan):
+    if plan.memory_addr:
+        from pam.memory.client import RemoteMemoryStore
+
+        return RemoteMemoryStore(plan.memory_addr)
+    from pam.memory.sqlite_store import SqliteMemoryStore
+
+    return SqliteMemoryStore(plan.out / "memory.db")
+
+
+def _store(plan: EvalPlan):
+    store = _WORKER.get("store")
+    if store is None or _WORKER.get("store_for") != (plan.out, plan.memory_addr):
+        store = _WORKER["store"] = open_store(plan)
+        _WORKER["store_for"] = (plan.out, plan.memory_addr)
+    return store
+
+
+def _chain(plan: EvalPlan, key: ChainKey) -> DayChain:
+    if plan.recorded is not None and not key.source:
+        return plan.recorded
+    chains = _WORKER.setdefault("chains", {})
+    cache_key = (plan.out, key)
+    if cache_key not in chains:
+        routine, perception, training, days = plan.specs(key)
+        kw = {"perception": perception, "render": plan.render}
+        chains[cache_key] = DayChain(
+            training=ensure_day(routine, training, **kw),
+            days=tuple(ensure_day(routine, d, **kw) for d in days),
+        )
+    return chains[cache_key]
+
+
+def generate_job(plan: EvalPlan, key: ChainKey, which: int) -> None:
+    """Phase 1: one day of a chain on disk (``which``: -1 the training day, else day index)."""
+    routine, perception, training, days = plan.specs(key)
+    ensure_day(
+        routine, training if which < 0 else days[which], perception=perception, render=plan.render
+    )
+
+
+def run_job(plan: EvalPlan, job: ChainJob, progress: Callable[[int], None]) -> Any:
+    """Phases 2 and 3: one chain; returns its last Memory (or None)."""
+    from pam.eval.runner import Evaluation
+
+    predictor, reflector = _backends(plan)
+    ev = Evaluation(
+        plan.out, _store(plan), predictor, reflector, experiment=job.experiment, progress=progress
+    )
+    if job.experiment.startswith("transfer:"):
+        assert plan.source is not None
+        by_name = {c.name: c for c in transfer_conditions(job.start, plan.source.name)}
+        cond = by_name[job.condition]
+    else:
+        cond = MAIN[job.condition]
+    chain = _chain(plan, job.days)
+    result = ev.run_chain(
+        cond, job.days.seed, chain.training, chain.days, frames=plan.frames_for(cond)
+    )
+    return result.final_memory
+
+
+def close_worker() -> None:
+    store = _WORKER.pop("store", None)
+    if store is not None:
+        store.close()
+
+
+# -- running the phases --------------------------------------------------------------------
+
+
+class Runner:
+    """Runs the jobs of each phase, here (jobs=1) or on worker processes."""
+
+    def __init__(self, jobs: int, bar: Any) -> None:
+        self.jobs = jobs
+        self.bar = bar
+        self._pool: ProcessPoolExecutor | None = None
+        self._queue: Any = None
+
+    def __enter__(self) -> Runner:
+        if self.jobs > 1:
+            ctx = multiprocessing.get_context("spawn")
+            self._queue = ctx.Queue()
+            self._pool = ProcessPoolExecutor(
+                self.jobs, mp_context=ctx, initializer=_init_worker, initargs=(self._queue,)
+            )
+        else:
+            _one_thread()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._drain()
+        close_worker()
+
+    def map(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> list[Any]:
+        """``fn(*call)`` for every call, in order of ``calls``; worker errors re-raised here."""
+        if self._pool is None:
+            return [fn(*call, self.bar.update) if fn is run_job else fn(*call) for call in calls]
+        futures: list[Future] = [self._pool.submit(_in_worker, fn, call) for call in calls]
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            self._drain()
+            for f in done:
+                f.result()  # the first failure stops the run, with the worker's error
+        return [f.result() for f in futures]
+
+    def _drain(self) -> None:
+        while self._queue is not None:
+            try:
+                self.bar.update(self._queue.get_nowait())
+            except queue_mod.Empty:
+                return
+
+
+def _one_thread() -> None:
+    """One torch thread: the same embeddings (to the last bit) whatever --jobs is."""
+    try:
+        import torch
+    except ImportError:  # the VLM backend needs no torch
+        return
+    torch.set_num_threads(1)
+
+
+def _init_worker(progress_queue: Any) -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER["queue"] = progress_queue
+    _one_thread()
+
+
+def _in_worker(fn: Callable[..., Any], call: tuple) -> Any:
+    if fn is run_job:
+        return fn(*call, _WORKER["queue"].put)
+    return fn(*call)
+
+
+def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
+    """The whole run, phase by phase."""
+    with Runner(jobs, bar) as runner:
+        keys = [k for k in _day_keys(plan) if plan.recorded is None or k.source]
+        bar.set_description("generating days")
+        missing = [
+            (plan, key, which)
+            for key in keys
+            for which in range(-1, plan.days)
+            if not _ready(plan, key, which)
+        ]
+        runner.map(generate_job, missing)
+        bar.set_description(f"replaying days ({jobs} at a time)" if jobs > 1 else "replaying days")
+        phase2 = [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
+        results = runner.map(run_job, [(plan, job) for job in phase2])
+        if plan.source is not None:
+            last = {
+                job.days.seed: memory
+                for job, memory in zip(phase2, results, strict=True)
+                if job.experiment.startswith("source:")
+            }
+            exp = plan.transfer_experiment()
+            phase3 = [
+                (plan, ChainJob(exp, c.name, ChainKey(seed, "main"), start=last[seed]))
+                for seed in range(plan.seeds)
+                for c in transfer_conditions(None, plan.source.name)
+            ]
+            runner.map(run_job, phase3)
+
+
+def _day_keys(plan: EvalPlan) -> list[ChainKey]:
+    keys = {job.days for seed in range(plan.seeds) for job in plan.chain_jobs(seed)}
+    return sorted(keys, key=lambda k: (k.seed, k.perception, k.change, k.source))
+
+
+def _ready(plan: EvalPlan, key: ChainKey, which: int) -> bool:
+    """Whether a day is on disk as this run wants it (its meta.json says so)."""
+    _, perception, training, days = plan.specs(key)
+    spec = training if which < 0 else days[which]
+    try:
+        meta = json.loads((spec.path / "meta.json").read_text())
+    except (OSError, ValueError):
+        return False
+    rendered = bool(meta.get("rendered")) or plan.render is None
+    return rendered and meta.get("perception") == perception.to_json()
+
+
+def default_jobs(plan: EvalPlan) -> int:
+    """Both cores for the embedded backend's multi-seed runs; one otherwise."""
+    if plan.backend != "embedded" or plan.seeds < 2 or plan.recorded is not None:
+        return 1
+    return max(1, min(os.cpu_count() or 1, 4))
+
+
+def sort_records(records: Iterable[dict]) -> list[dict]:
+    """Records in one order whatever the jobs' timing was."""
+    return sorted(records, key=lambda r: (r["experiment"], r["condition"], r["seed"], r["day"]))
