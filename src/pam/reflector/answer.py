@@ -17,6 +17,9 @@ from pam.memory.validate import Issue, MemoryValidationError
 from pam.reflector.reflection import MemoryKind
 from pam.vlm.json_text import extract_json_object
 
+# The characters of an answer that are read: the reflector may answer up to 32,768 tokens
+# (about 130 KB of JSON), so the cap is well above that and still bounds a runaway answer.
+MAX_ANSWER_CHARS = 1024 * 1024
 _THINK = re.compile(r"^\s*(?:<think>)?(?P<think>.*?)</think>\s*", re.DOTALL)
 
 
@@ -34,7 +37,7 @@ def read_memory(
 ) -> tuple[Memory | None, list[Issue]]:
     """The memory in ``text`` and no issues, or None and every issue found."""
     prefer = "states" if kind == "fsm" else "rules"
-    obj, err = extract_json_object(text, prefer_key=prefer)
+    obj, err = extract_json_object(text, prefer_key=prefer, max_chars=MAX_ANSWER_CHARS)
     if obj is None:
         return None, [Issue("", f"{err}; answer with the memory as one JSON object")]
     try:
