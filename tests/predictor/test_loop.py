@@ -1,11 +1,13 @@
 """The run-time loop: windows from buffered bus inputs, safety, dispatch, no pile-up."""
 
+import logging
 from dataclasses import dataclass
 
 from pam.memory import NO_ACT, ListMemory, Rule, builtin_catalog
 from pam.perception import ObjectSeen, RobotOutcome, SceneEvent, SceneState, wire
 from pam.predictor.embedded import EmbeddedPredictor
 from pam.predictor.loop import PredictorLoop
+from pam.predictor.prediction import Prediction
 from pam.predictor.window import TickInputs
 from pam.v1 import perception_pb2
 
@@ -117,6 +119,52 @@ def test_a_dead_executor_is_visible_and_does_not_pile_up():
     assert loop.dispatch_failures == 2  # tick 10 and, after three quiet ticks, tick 14
     ex.down = False
     assert not out[-1].dispatched
+
+
+class FlakyPredictor:
+    """A backend that breaks its contract: it raises, or answers something else, on some ticks."""
+
+    def __init__(self, broken: dict[float, object]) -> None:
+        self.broken = broken
+
+    def predict(self, window):
+        what = self.broken.get(window.t)
+        if isinstance(what, Exception):
+            raise what
+        if what is not None:
+            return what
+        return Prediction(observation="", reasoning="milk next", task_index=1)
+
+    def set_memory(self, memory):
+        pass
+
+    def reset(self):
+        pass
+
+
+def test_a_backend_that_raises_costs_one_tick_not_the_loop(caplog):
+    ex = FakeExecutor()
+    backend = FlakyPredictor(
+        {
+            10.0: RuntimeError("CUDA out of memory"),
+            11.0: "1",  # not a Prediction
+            12.0: ValueError("Exceeds the limit (4300 digits)"),
+        }
+    )
+    decisions = []
+    loop = PredictorLoop(CAT, backend, TickInputs(), executor=ex, on_decision=decisions.append)
+    with caplog.at_level(logging.ERROR, logger="pam.predictor.step"):
+        out = [loop.tick(float(t)) for t in range(10, 14)]
+    assert [d.task_index for d in out] == [NO_ACT, NO_ACT, NO_ACT, 1]
+    assert [d.dispatched for d in out] == [False, False, False, True]
+    assert out[0].error == "internal: RuntimeError: CUDA out of memory"
+    assert out[1].error == "internal: the backend answered a str, not a Prediction"
+    assert out[2].error.startswith("internal: ValueError")
+    assert out[3].error is None and ex.calls == [(MILK, 1)]
+    assert loop.consecutive_errors == 0 and len(decisions) == 4
+    logged = [r for r in caplog.records if r.name == "pam.predictor.step"]
+    assert len(logged) == 3 and "FlakyPredictor raised at t=10.0" in logged[0].getMessage()
+    assert logged[0].exc_info is not None  # the traceback goes to the log, not the loop
 
 
 def test_window_has_only_what_was_perceived():

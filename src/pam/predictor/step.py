@@ -7,12 +7,15 @@ would have produced on the same inputs.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 from pam.memory.catalog import NO_ACT
 from pam.perception import Observation
 from pam.predictor.prediction import Prediction, TaskPredictor
 from pam.predictor.safety import SafetyFilter, SceneFacts
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -46,9 +49,11 @@ def decide(
     ``running_task`` is the catalogue index of the task System 1 is carrying out (it is
     not dispatched again). The facts the rules check come from the window's perceived
     scene state only. When they veto the predicted task, the first of the prediction's
-    ``alternatives`` that they allow is chosen instead.
+    ``alternatives`` that they allow is chosen instead. A backend that raises, or answers
+    something other than a Prediction, breaks its contract: the tick is NO_ACT with an
+    ``internal`` error, logged, and the next tick asks the backend again.
     """
-    prediction = predictor.predict(window)
+    prediction = _predict(predictor, window)
     facts = SceneFacts.of(window.state, running_task)
     checked = safety.check(prediction, facts)
     chosen = prediction.task_index
@@ -66,3 +71,28 @@ def decide(
         fsm_state=getattr(predictor, "state", None),
         chosen=chosen if (checked.dispatch or chosen != NO_ACT) else NO_ACT,
     )
+
+
+def _predict(predictor: TaskPredictor, window: Observation) -> Prediction:
+    """The backend's prediction for ``window``; never raises, whatever the backend does."""
+    try:
+        prediction = predictor.predict(window)
+    except Exception as exc:
+        log.error(
+            "predictor %s raised at t=%.1f; NO_ACT for this tick",
+            type(predictor).__name__,
+            window.t,
+            exc_info=True,
+        )
+        return Prediction.no_act(f"internal: {type(exc).__name__}: {exc}")
+    if not isinstance(prediction, Prediction):
+        log.error(
+            "predictor %s answered a %s at t=%.1f; NO_ACT for this tick",
+            type(predictor).__name__,
+            type(prediction).__name__,
+            window.t,
+        )
+        return Prediction.no_act(
+            f"internal: the backend answered a {type(prediction).__name__}, not a Prediction"
+        )
+    return prediction
