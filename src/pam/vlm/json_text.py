@@ -22,17 +22,18 @@ import re
 from collections.abc import Iterator
 from typing import Any
 
-# Characters of an answer that are read; the predictor's answers are a few hundred
-# tokens (max_tokens 512), so this is generous and bounds the time a runaway answer costs.
+# Characters of an answer read by default: it bounds what a runaway answer costs. The
+# predictor and the reflector pass their own cap, sized to the answers they ask for.
 MAX_TEXT_CHARS = 64 * 1024
 # Longer integer literals are kept as an ``OversizedNumber``, never converted: int() of
 # 5,000 digits raises (Python's 4,300-digit limit) and no field of ours needs such a number.
 _MAX_INT_DIGITS = 40
 
 _OPENER = re.compile(r"[{\[]")
-# A whole string literal (skipped: brackets in it do not count), a bracket, or a lone
-# quote (a string that never ends). The string pattern is unrolled, so it cannot backtrack.
-_TOKEN = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"|[{}\[\]"]', re.DOTALL)
+# A whole string literal (skipped: brackets in it do not count), a run of openers, a run
+# of closers, or a lone quote (a string that never ends). Runs keep a bracket bomb to one
+# match; the string pattern is unrolled, so it cannot backtrack.
+_TOKEN = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"|[{\[]+|[}\]]+|"', re.DOTALL)
 
 
 class OversizedNumber:
@@ -82,10 +83,12 @@ def extract_json_object(
     """
     if not isinstance(text, str):
         return None, f"bad_type: the answer must be text, got {type(text).__name__}"
-    if not text.strip():
-        return None, "empty: the answer has no text"
-    read = text[:max_chars]
+    read = text[:max_chars]  # before anything else, so nothing below costs more than the cap
     capped = len(text) > max_chars
+    if not read.strip():
+        return None, "empty: the answer has no text" + (
+            f" in its first {max_chars} characters" if capped else ""
+        )
     first: dict[str, Any] | None = None
     first_error: str | None = None
     saw_list = False
@@ -155,16 +158,16 @@ def _region_end(text: str, start: int) -> int | None:
     """
     depth = 0
     for m in _TOKEN.finditer(text, start):
-        c = text[m.start()]
+        c, n = text[m.start()], m.end() - m.start()
         if c == "{" or c == "[":
-            depth += 1
+            depth += n
         elif c == '"':
-            if m.end() - m.start() == 1:  # a string that runs to the end of the text
+            if n == 1:  # a string that runs to the end of the text
                 return None
+        elif n >= depth:
+            return m.start() + depth
         else:
-            depth -= 1
-            if depth == 0:
-                return m.end()
+            depth -= n
     return None
 
 
