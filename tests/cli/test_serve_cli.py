@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -52,3 +54,26 @@ def test_python_dash_m_runs_the_same_service(tmp_path: Path) -> None:
         timeout=30,
     )
     assert r.returncode == 0 and "usage: pam serve memory" in r.stdout
+
+
+def _stderr_of_a_run(tmp_path: Path, *args: str) -> str:
+    """Start ``pam serve memory ARGS``, wait until it listens, stop it; its stderr."""
+    cmd = [sys.executable, "-m", "pam.cli.main", "serve", "memory", "--db", str(tmp_path / "m.db")]
+    env = {k: v for k, v in os.environ.items() if k != "PAM_MEMORY_TOKEN"}
+    with subprocess.Popen(
+        [*cmd, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    ) as proc:
+        try:
+            assert "listening on" in proc.stdout.readline()  # blocks until it is up
+        finally:
+            proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=15)
+    return err
+
+
+def test_listening_beyond_loopback_without_a_token_warns_once(tmp_path: Path) -> None:
+    err = _stderr_of_a_run(tmp_path, "--addr", "0.0.0.0:0")
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: memory service on 0.0.0.0:0"), err
+    assert _stderr_of_a_run(tmp_path, "--addr", "0.0.0.0:0", "--token", "tok") == ""
+    assert _stderr_of_a_run(tmp_path, "--addr", "127.0.0.1:0") == ""

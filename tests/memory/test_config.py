@@ -39,3 +39,26 @@ def test_bad_values_are_named(tmp_path: Path, changes: dict, needle: str) -> Non
 def test_db_may_not_be_a_directory(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="directory"):
         MemoryServiceConfig(db=tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("addr", "token", "warned"),
+    [
+        ("127.0.0.1:50051", None, False),
+        ("127.0.0.2:0", None, False),
+        ("localhost:50051", None, False),
+        ("[::1]:50051", None, False),
+        ("0.0.0.0:50051", None, True),
+        ("[::]:50051", None, True),
+        ("192.168.1.20:50051", None, True),
+        ("memory-host:50051", None, True),  # a name may resolve to any interface
+        ("0.0.0.0:50051", "tok", False),
+    ],
+)
+def test_writes_open_to_the_network_are_warned_about(
+    tmp_path: Path, addr: str, token: str | None, warned: bool
+) -> None:
+    warning = MemoryServiceConfig(db=tmp_path / "m.db", addr=addr, token=token).open_writes_warning
+    assert (warning is not None) == warned
+    if warned:
+        assert "\n" not in warning and addr in warning and "--token" in warning

@@ -58,6 +58,32 @@ def test_unauthenticated_status_on_the_wire(make_server, day1) -> None:
     assert server.store.get(ALICE).version == 1
 
 
+def test_the_bearer_scheme_is_case_insensitive_the_token_is_not(make_server, day1) -> None:
+    server = make_server(token=TOKEN)
+    with grpc.insecure_channel(server.address) as ch:
+        stub = pb_grpc.MemoryServiceStub(ch)
+
+        def create(name: str, authorization: str) -> grpc.StatusCode:
+            req = pb.CreateMemoryRequest(
+                key=pb.MemoryKey(user="alice", name=name), memory=to_proto(day1)
+            )
+            try:
+                stub.CreateMemory(req, timeout=5, metadata=(("authorization", authorization),))
+            except grpc.RpcError as exc:
+                return exc.code()
+            return grpc.StatusCode.OK
+
+        # RFC 7235: the scheme is case-insensitive and one or more spaces follow it.
+        for i, scheme in enumerate(("bearer", "BEARER", "bEaReR", "Bearer ")):
+            assert create(f"ok{i}", f"{scheme} {TOKEN}") == grpc.StatusCode.OK, scheme
+        for i, wrong in enumerate(
+            (f"bearer {TOKEN.upper()}", "bearer wrong", f"Basic {TOKEN}", TOKEN, f"Bearer{TOKEN}",
+             "bearer", "", f"bearer {TOKEN} extra")
+        ):  # fmt: skip
+            assert create(f"no{i}", wrong) == grpc.StatusCode.UNAUTHENTICATED, wrong
+    assert [s.key.name for s in server.store.list()] == ["ok0", "ok1", "ok2", "ok3"]
+
+
 @pytest.fixture(scope="module")
 def self_signed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     if shutil.which("openssl") is None:

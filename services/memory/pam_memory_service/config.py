@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from pam.address import split_addr
+from pam.address import is_loopback, split_addr
 
 DEFAULT_ADDR = "127.0.0.1:50051"
 DEFAULT_MAX_MESSAGE_BYTES = 4 * 1024 * 1024
@@ -69,3 +69,14 @@ class MemoryServiceConfig:
     @property
     def tls(self) -> bool:
         return self.tls_cert is not None
+
+    @property
+    def open_writes_warning(self) -> str | None:
+        """One line to print when anyone on the network may write (not loopback, no token)."""
+        if self.token is not None or is_loopback(split_addr(self.addr)[0]):
+            return None
+        return (
+            f"warning: memory service on {self.addr} without a token: anyone who can reach it"
+            " can change or delete memories; set --token or $PAM_MEMORY_TOKEN (and"
+            " --tls-cert/--tls-key across hosts), or listen on 127.0.0.1"
+        )

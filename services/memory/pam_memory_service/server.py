@@ -32,10 +32,15 @@ WRITE_METHODS = frozenset(
 
 
 class BearerTokenInterceptor(grpc.ServerInterceptor):
-    """Refuses ``methods`` with UNAUTHENTICATED unless 'authorization: Bearer <token>' is sent."""
+    """Refuses ``methods`` with UNAUTHENTICATED unless 'authorization: Bearer <token>' is sent.
+
+    The scheme is matched case-insensitively and may be followed by several spaces (RFC
+    7235: 'bearer', 'BEARER' are the same scheme); the token itself is compared exactly,
+    in constant time.
+    """
 
     def __init__(self, token: str, methods: frozenset[str] = WRITE_METHODS) -> None:
-        self._expected = f"Bearer {token}".encode()
+        self._expected = token.encode()
         self._methods = methods
 
         def deny(request: Any, context: grpc.ServicerContext) -> None:
@@ -49,9 +54,19 @@ class BearerTokenInterceptor(grpc.ServerInterceptor):
     def intercept_service(self, continuation: Any, details: grpc.HandlerCallDetails) -> Any:
         if details.method in self._methods:
             sent = dict(details.invocation_metadata or ()).get("authorization", "")
-            if not hmac.compare_digest(str(sent).encode(), self._expected):
+            if not hmac.compare_digest(_bearer_token(sent), self._expected):
                 return self._deny
         return continuation(details)
+
+
+def _bearer_token(header: str | bytes) -> bytes:
+    """The credentials of an 'authorization' value whose scheme is Bearer, else b''."""
+    if isinstance(header, bytes):
+        header = header.decode("latin-1")
+    scheme, _, credentials = str(header).strip().partition(" ")
+    if scheme.lower() != "bearer":
+        return b""
+    return credentials.strip(" ").encode("utf-8", "surrogateescape")
 
 
 class MemoryServer:
@@ -114,8 +129,14 @@ class MemoryServer:
         self.stop(0)
 
 
-def run(config: MemoryServiceConfig, out: TextIO = sys.stdout) -> int:
-    """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
+def run(config: MemoryServiceConfig, out: TextIO = sys.stdout, err: TextIO = sys.stderr) -> int:
+    """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0.
+
+    Writes open to the network (a non-loopback address without a token) are warned about
+    on ``err``, in one line, before the service starts.
+    """
+    if (warning := config.open_writes_warning) is not None:
+        print(warning, file=err, flush=True)
     with stop_on_signals() as stop:
         server = MemoryServer(config).start()
         try:
