@@ -1,5 +1,6 @@
 # The PAM stack, one service per container, talking over a Zenoh router (pub/sub) and gRPC
-# (memory, executor). Run from this folder:
+# (memory, executor). Published on the host: the router's mutual-TLS listener, the memory
+# service on 127.0.0.1 only, and vLLM (profile gpu). Run from this folder:
 #   docker compose build && docker compose up            # CPU-only: embedded backends
 #   docker compose --profile gpu up                      # + vLLM serving Qwen on a GPU
 # tests/services/test_compose.py checks this file against the CLI and starts memory,
@@ -37,7 +38,11 @@ services:
     volumes:
       - memory-db:/data
     ports:
-      - "${PAM_MEMORY_PORT:-50051}:50051"
+      # On the host's loopback only: without PAM_MEMORY_TOKEN anyone who reaches this port
+      # can change or delete memories, and reads (a person's routine) stay open even with
+      # it. To serve other machines, set PAM_MEMORY_TOKEN, add --tls-cert/--tls-key to the
+      # command (mounting the files), and only then put a reachable address for 127.0.0.1.
+      - "127.0.0.1:${PAM_MEMORY_PORT:-50051}:50051"
 
   robot-sim:
     <<: *pam-service
@@ -164,6 +169,8 @@ services:
   executor:
     <<: *pam-service
     depends_on: [zenoh, robot-sim]
+    # Its gRPC port is not published: the executor has neither token nor TLS, and whoever
+    # reaches it can dispatch tasks to the robot. The predictor calls it on this network.
     command:
       - serve
       - executor
@@ -207,6 +214,8 @@ services:
       - hf-cache:/root/.cache/huggingface
     ipc: host
     ports:
+      # On every interface, for a predictor on another machine: vLLM answers anyone who
+      # reaches it unless started with --api-key (then give the predictor --vlm-api-key).
       - "${PAM_VLM_PORT:-8000}:8000"
     deploy:
       resources:

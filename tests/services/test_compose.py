@@ -150,6 +150,38 @@ def test_volumes_ports_and_addresses_are_consistent() -> None:
                 assert f"0.0.0.0:{port}" in _flag(_command(SERVICES[host]), "--addr"), (name, addr)
 
 
+def _published(port: str | dict) -> tuple[str, str, str]:
+    """(host IP, host port, container port) of a ``ports:`` entry; host IP '' means all."""
+    if isinstance(port, dict):  # the long syntax
+        return str(port.get("host_ip", "")), str(port.get("published", "")), str(port["target"])
+    parts = interpolate(str(port), ENV).split(":")
+    if len(parts) == 1:
+        return "", "", parts[0]
+    if len(parts) == 2:
+        return "", parts[0], parts[1]
+    return ":".join(parts[:-2]).strip("[]"), parts[-2], parts[-1]
+
+
+def test_grpc_ports_are_published_on_loopback_only() -> None:
+    # A gRPC service's writes are open without a token (the executor has none at all), so
+    # its port may leave the host only by a deliberate edit, never by default.
+    grpc_ports = []
+    for name, s in PAM.items():
+        listen = {a.rpartition(":")[2] for a in _flag(_command(s), "--addr")}
+        for port in s.get("ports", []):
+            host_ip, published, container = _published(port)
+            if container.split("/")[0] in listen:
+                grpc_ports.append(f"{name}:{published}")
+                assert host_ip == "127.0.0.1", f"{name}: gRPC port {port!r} is not on loopback"
+    assert grpc_ports == ["memory:50051"]
+    assert _published("127.0.0.1:${PAM_MEMORY_PORT:-50051}:50051") == (
+        "127.0.0.1",
+        "50051",
+        "50051",
+    )
+    assert _published("50051:50051")[0] == "" and _published({"target": 1})[0] == ""
+
+
 def test_vllm_block_serves_qwen_on_a_gpu() -> None:
     v = SERVICES["vllm"]
     cmd = [interpolate(str(a), ENV) for a in v["command"]]
