@@ -36,6 +36,45 @@ FPS = 20  # the paper's control and recording rate
 STATE_NAMES = [f"joint_{i}" for i in range(1, 8)] + ["gripper_width"]
 ACTION_NAMES = ["x", "y", "z", "qw", "qx", "qy", "qz", "gripper_width"]
 VIEWS = tuple(DEFAULT_VIEWS)  # left_back, right_back, wrist
+REPO_ID = "local/pam_fr3_demos"
+# How LeRobot decodes videos, named on every dataset we create or open. Left to itself it
+# tries torchcodec first, and where torchcodec's FFmpeg libraries are missing (say
+# libavutil.so.56) every load prints the whole library-loading traceback before falling
+# back to pyav. PyAV's wheels bundle FFmpeg, so pyav works everywhere; and the frames are
+# PNG unless --videos, so the decoder's speed rarely matters.
+VIDEO_BACKEND = "pyav"
+
+
+def open_demos(root: str | Path, repo_id: str = REPO_ID, **kwargs: Any) -> Any:
+    """The LeRobotDataset at ``root``, decoding videos with ``VIDEO_BACKEND``.
+
+    ``kwargs`` go to ``LeRobotDataset`` (``delta_timestamps``, ``episodes``, ...).
+    """
+    from lerobot.datasets import LeRobotDataset  # heavy: only when reading
+
+    kwargs.setdefault("video_backend", VIDEO_BACKEND)
+    return LeRobotDataset(repo_id, root=Path(root), **kwargs)
+
+
+def create_demos(
+    root: str | Path,
+    repo_id: str = REPO_ID,
+    image_size: tuple[int, int] = (96, 128),
+    use_videos: bool = False,
+) -> Any:
+    """A new, empty LeRobotDataset at ``root`` (which must not exist) with ``features``."""
+    from lerobot.datasets import LeRobotDataset  # heavy: only when recording
+
+    return LeRobotDataset.create(
+        repo_id=repo_id,
+        fps=FPS,
+        features=features(image_size, use_videos),
+        root=Path(root),
+        robot_type="franka_fr3",
+        use_videos=use_videos,
+        image_writer_threads=4,
+        video_backend=VIDEO_BACKEND,
+    )
 
 
 def image_key(view: str) -> str:
@@ -97,7 +136,7 @@ def record_demos(
     actions: Sequence[str] | None = None,
     episodes_per_task: int = 10,
     scenario: str = "scenario_a",
-    repo_id: str = "local/pam_fr3_demos",
+    repo_id: str = REPO_ID,
     image_size: tuple[int, int] = (96, 128),
     use_videos: bool = False,
     first_seed: int = 0,
@@ -109,22 +148,12 @@ def record_demos(
     Seeds run ``first_seed, first_seed + 1, ...`` across all episodes, so every episode
     starts from a different jittered layout. Returns the counts; failed runs are skipped.
     """
-    from lerobot.datasets import LeRobotDataset  # heavy: only when recording
-
     from pam.executor.executor import ExecutorConfig
 
     catalog = builtin_catalog(scenario)
     actions = list(catalog.actions if actions is None else actions)
     root = Path(root)
-    dataset = LeRobotDataset.create(
-        repo_id=repo_id,
-        fps=FPS,
-        features=features(image_size, use_videos),
-        root=root,
-        robot_type="franka_fr3",
-        use_videos=use_videos,
-        image_writer_threads=4,
-    )
+    dataset = create_demos(root, repo_id, image_size, use_videos)
     report = DemoReport(root, repo_id)
     seed = first_seed
     try:
@@ -170,7 +199,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--scenario", default="scenario_a")
     p.add_argument("--tasks", default="", help="comma-separated task ids (default: all)")
     p.add_argument("--episodes", type=int, default=10, help="per task (the paper: 10)")
-    p.add_argument("--repo-id", default="local/pam_fr3_demos")
+    p.add_argument("--repo-id", default=REPO_ID)
     p.add_argument("--seed", type=int, default=0, help="first layout seed")
     p.add_argument("--videos", action="store_true", help="encode videos instead of PNG frames")
     args = p.parse_args(argv)

@@ -13,6 +13,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pam.executor.demos import REPO_ID, open_demos
+
 
 @dataclass
 class TrainReport:
@@ -26,7 +28,7 @@ class TrainReport:
 def train_tiny_act(
     dataset_root: str | Path,
     out_dir: str | Path,
-    repo_id: str = "local/pam_fr3_demos",
+    repo_id: str = REPO_ID,
     steps: int = 10,
     batch_size: int = 4,
     chunk_size: int = 10,
@@ -36,7 +38,6 @@ def train_tiny_act(
     optimiser steps on the dataset at ``dataset_root`` and save it to ``out_dir``."""
     import torch
     from lerobot.configs.types import FeatureType
-    from lerobot.datasets import LeRobotDataset
     from lerobot.policies.act.configuration_act import ACTConfig
     from lerobot.policies.act.modeling_act import ACTPolicy
     from lerobot.policies.factory import make_pre_post_processors
@@ -44,10 +45,10 @@ def train_tiny_act(
 
     torch.manual_seed(seed)
     root = Path(dataset_root)
-    meta = LeRobotDataset(repo_id, root=root).meta
+    meta = open_demos(root, repo_id).meta
     fps = meta.fps
-    dataset = LeRobotDataset(
-        repo_id, root=root, delta_timestamps={"action": [i / fps for i in range(chunk_size)]}
+    dataset = open_demos(
+        root, repo_id, delta_timestamps={"action": [i / fps for i in range(chunk_size)]}
     )
     features = dataset_to_policy_features(meta.features)
     outputs = {k: f for k, f in features.items() if f.type is FeatureType.ACTION}
