@@ -19,6 +19,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -203,6 +204,7 @@ def noise(draw: st.DrawFn) -> Case:
 answers = st.one_of(valid(), bad_index(), nested(), truncated(), noise().filter(_no_key))
 
 
+@pytest.mark.slow  # about 20 s
 def test_ten_thousand_answers_none_raises_none_invalid_is_acted_on():
     seen: Counter[str] = Counter()
     acted_on_invalid: list[Case] = []
