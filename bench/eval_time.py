@@ -62,7 +62,11 @@ def main() -> None:
             if routine in first:
                 strip = [{k: v for k, v in r.items() if k not in VOLATILE} for r in records]
                 ref = [{k: v for k, v in r.items() if k not in VOLATILE} for r in first[routine]]
-                same = ", records identical to the first --jobs" if strip == ref else ", RECORDS DIFFER"
+                same = (
+                    ", records identical to the first --jobs"
+                    if strip == ref
+                    else ", RECORDS DIFFER"
+                )
             else:
                 first[routine] = records
             print(f"--jobs {jobs}: {routine} {wall:.1f} s ({len(records)} condition-days{same})")
