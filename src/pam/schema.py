@@ -34,10 +34,11 @@ class SchemaIssue:
     message: str
 
     def __str__(self) -> str:
-        return f"{self.path or '<top>'}: {self.message}"
+        return f"{self.path}: {self.message}" if self.path else self.message
 
 
-def _join(path: str, key: str | int) -> str:
+def join_path(path: str, key: str | int) -> str:
+    """A field path one level down: ``phases`` + 2 -> ``phases[2]``, + 'id' -> ``phases[2].id``."""
     if isinstance(key, int):
         return f"{path}[{key}]"
     return f"{path}.{key}" if path else key
@@ -142,25 +143,25 @@ class SchemaValidator:
                 out.append(SchemaIssue(path, f"expected at least {schema['minItems']} item(s)"))
             if "items" in schema:
                 for i, item in enumerate(value):
-                    self._check(item, schema["items"], _join(path, i), out)
+                    self._check(item, schema["items"], join_path(path, i), out)
         if isinstance(value, dict):
             for key in schema.get("required", ()):
                 if key not in value:
-                    out.append(SchemaIssue(_join(path, key), "required field is missing"))
+                    out.append(SchemaIssue(join_path(path, key), "required field is missing"))
             props = schema.get("properties", {})
             extra = schema.get("additionalProperties", True)
             for key, item in value.items():
                 if key in props:
-                    self._check(item, props[key], _join(path, str(key)), out)
+                    self._check(item, props[key], join_path(path, str(key)), out)
                 elif extra is False:
                     known = ", ".join(sorted(props))
                     out.append(
                         SchemaIssue(
-                            _join(path, str(key)), f"unknown field; expected one of {known}"
+                            join_path(path, str(key)), f"unknown field; expected one of {known}"
                         )
                     )
                 elif isinstance(extra, Mapping):
-                    self._check(item, extra, _join(path, str(key)), out)
+                    self._check(item, extra, join_path(path, str(key)), out)
 
     @staticmethod
     def _types_match(value: Any, wanted: str | list[str]) -> bool:

@@ -150,7 +150,7 @@ def test_validate_offline(examples: Path, tmp_path: Path) -> None:
     broken = tmp_path / "broken.json"
     broken.write_text('{"rules": [')
     r = run_pam("memory", "validate", str(broken))
-    assert r.returncode == 2 and "line 1" in _one_line_error(r)
+    assert r.returncode == 2 and "broken.json:1: not valid JSON" in _one_line_error(r)
     r = run_pam("memory", "validate", str(tmp_path / "memory.txt"))
     assert r.returncode == 2 and "use .json, .yaml or .yml" in _one_line_error(r)
 

@@ -142,3 +142,19 @@ def test_cli_compares_caption_banks_and_captions_alone(tmp_path, capsys):
     bad = ["eval", "--days-dir", str(tmp_path), "--captions", f"default,{heldout}",
            "--out", str(tmp_path / "x")]  # fmt: skip
     assert main(bad) == 2 and "need --routine" in capsys.readouterr().err
+
+
+def test_records_of_an_interrupted_run_resume_without_the_line_cut_short(tmp_path) -> None:
+    from pam.datafile import DataFileError
+    from pam.eval.runner import load_records
+
+    path = tmp_path / "records.jsonl"
+    whole = '{"experiment": "main", "condition": "fsm", "seed": 0, "day": 1}\n'
+    path.write_text(whole + '{"experiment": "main", "cond')
+    assert list(load_records(path)) == [("main", "fsm", 0, 1)]
+    assert path.read_text() != whole  # only reading: the file is left as it is
+    assert list(load_records(path, repair=True)) == [("main", "fsm", 0, 1)]
+    assert path.read_text() == whole  # cut back, so the next record starts on its own line
+    path.write_text(whole + "{not json}\n" + whole)
+    with pytest.raises(DataFileError, match=r"records\.jsonl:2: not valid JSON"):
+        load_records(path)

@@ -123,9 +123,9 @@ def test_meta_is_kept_or_stripped():
 
 
 def test_malformed_text_reports_line_and_column():
-    with pytest.raises(MemoryFormatError, match=r"mem.json: line 1, column 12"):
+    with pytest.raises(MemoryFormatError, match=r"mem\.json:1: not valid JSON \(.*, column 12\)"):
         loads('{"rules": [,]}', "json", source="mem.json")
-    with pytest.raises(MemoryFormatError, match=r"line 3, column 1"):
+    with pytest.raises(MemoryFormatError, match=r"<text>:3: not valid YAML \(.*, column 1\)"):
         loads("rules:\n  - trigger: [unclosed\n", "yaml")
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.datafile import DataFileError
 from pam_camera_service.config import CameraConfig, Source
 
 
@@ -45,6 +46,8 @@ def _serve(args: argparse.Namespace) -> int:
         with stop_on_signals() as stop:
             return CameraService(config, stop).run()
     except KeyError as exc:  # an unknown catalogue
+        raise CliError(f"serve camera: {exc}", EXIT_USAGE) from None
+    except DataFileError as exc:  # a catalogue file or replayed day that cannot be read
         raise CliError(f"serve camera: {exc}", EXIT_USAGE) from None
     except (OSError, RuntimeError, ValueError) as exc:
         raise CliError(f"serve camera: {exc}", EXIT_SERVER) from None

@@ -12,6 +12,7 @@ manager; sessions must not be opened before a fork.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -19,7 +20,9 @@ from dataclasses import dataclass
 import zenoh
 from google.protobuf.message import DecodeError, Message
 
+from pam import datafile
 from pam.bus.keys import encoding_of
+from pam.datafile import DataFileError
 
 MODES = ("peer", "client", "router")
 
@@ -45,6 +48,8 @@ class ZenohConfig:
                 raise ValueError(f"zenoh endpoint must look like 'tcp/HOST:PORT', got {ep!r}")
         if self.mode == "client" and not self.connect:
             raise ValueError("zenoh client mode needs at least one connect endpoint (the router)")
+        if self.config_file is not None:
+            _check_config_file(self.config_file)
 
     def to_zenoh(self) -> zenoh.Config:
         cfg = zenoh.Config.from_file(self.config_file) if self.config_file else zenoh.Config()
@@ -56,6 +61,24 @@ class ZenohConfig:
         if self.listen:
             cfg.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
         return cfg
+
+
+def _check_config_file(path: str) -> None:
+    """Refuse a Zenoh config file now, with its name (DataFileError, a ValueError), rather
+    than when the session opens; Zenoh's own message is trimmed to its line and problem."""
+    datafile.read_text(path)  # exists, is a file, not too large, UTF-8
+    try:
+        zenoh.Config.from_file(path)
+    except zenoh.ZError as exc:
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        where = next((ln[3:].strip() for ln in lines if ln.startswith("-->")), "")
+        problem = next(
+            (ln[1:].strip() for ln in lines if ln.startswith("=")), lines[0] if lines else ""
+        )
+        problem = re.sub(r" at \S+:\d+\.?$", "", problem)  # the Rust source location
+        raise DataFileError(
+            path, f"not a valid Zenoh config ({problem}{f', at {where}' if where else ''})"
+        ) from None
 
 
 @contextmanager

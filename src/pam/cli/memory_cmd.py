@@ -34,7 +34,8 @@ examples:
   pam memory --json list                # JSON for scripts
 
 The service address comes from --addr or $PAM_MEMORY_ADDR (default 127.0.0.1:50051); the
-write token from --token or $PAM_MEMORY_TOKEN."""
+write token from --token or $PAM_MEMORY_TOKEN. With --json, an error is one JSON object on
+stderr, {"error": "...", "exit": N}; stdout holds results only."""
 
 
 def _connection_options(p: argparse.ArgumentParser, *, defaults: bool) -> None:
@@ -57,7 +58,12 @@ def _connection_options(p: argparse.ArgumentParser, *, defaults: bool) -> None:
     )
     p.add_argument("--tls-ca", default=d(None), metavar="PEM", help="use TLS, trusting this CA")
     p.add_argument("--timeout", type=float, default=d(10.0), metavar="S", help="seconds per call")
-    p.add_argument("--json", action="store_true", default=d(False), help="print JSON for scripts")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        default=d(False),
+        help="print JSON for scripts (an error too: one object on stderr)",
+    )
 
 
 def _who(p: argparse.ArgumentParser, default_reason: str = "") -> None:
@@ -193,4 +199,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         remote=False,
     )
     sp.add_argument("file", metavar="FILE", help="memory file: .json, .yaml or .yml")
-    sp.add_argument("--json", action="store_true", default=argparse.SUPPRESS, help="print JSON")
+    sp.add_argument(
+        "--json",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="print JSON (an error too: one object on stderr)",
+    )

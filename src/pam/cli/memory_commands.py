@@ -62,12 +62,8 @@ def put(store: MemoryStore, args: argparse.Namespace) -> int:
     key = _key(args)
     try:
         memory = codec.load(args.file)
-    except (MemoryValidationError, codec.MemoryFormatError, ValueError) as exc:
-        first, *rest = str(exc).splitlines()
-        detail = "; ".join(line.strip() for line in rest)
-        raise CliError(f"{first} {detail}".strip(), EXIT_USAGE) from None
-    except OSError as exc:
-        raise CliError(f"{args.file}: {exc.strerror or exc}", EXIT_USAGE) from None
+    except (MemoryValidationError, codec.MemoryFormatError) as exc:
+        raise CliError(str(exc), EXIT_USAGE) from None  # main prints it on one line
     who = {"author": args.author, "reason": args.reason}
     if args.expect_version is not None:
         mv, action = (
@@ -206,15 +202,9 @@ def remote(
 
 def validate_file(args: argparse.Namespace) -> int:
     try:
-        fmt = codec.format_of(args.file)
-        with open(args.file, encoding="utf-8") as f:
-            data = codec.parse_text(f.read(), fmt)
-    except (ValueError, codec.MemoryFormatError) as exc:
-        raise CliError(
-            f"{args.file}: {exc}" if isinstance(exc, codec.MemoryFormatError) else str(exc)
-        ) from None
-    except OSError as exc:
-        raise CliError(f"{args.file}: {exc.strerror or exc}") from None
+        data = codec.read_data(args.file)
+    except codec.MemoryFormatError as exc:
+        raise CliError(str(exc)) from None
     rep = validate(data)
     issues = [("error", i) for i in rep.errors] + [("warning", i) for i in rep.warnings]
     if args.json:

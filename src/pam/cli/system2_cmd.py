@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError, check_output
 
 
 def _vlm_args(p: argparse.ArgumentParser) -> None:
@@ -83,15 +83,18 @@ def _load_memory(path: Path | None):
 
     try:
         return load(path)
-    except (MemoryFormatError, MemoryValidationError, ValueError, OSError) as exc:
-        raise CliError(str(exc).splitlines()[0] if isinstance(exc, OSError) else str(exc)) from None
+    except (MemoryFormatError, MemoryValidationError) as exc:
+        raise CliError(str(exc)) from None
 
 
 def _vlm_config(args, reflector: bool = False):
     from pam.vlm.chat import VlmConfig
 
     kw = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
-    return VlmConfig.for_reflector(**kw) if reflector else VlmConfig(**kw)
+    try:
+        return VlmConfig.for_reflector(**kw) if reflector else VlmConfig(**kw)
+    except ValueError as exc:
+        raise CliError(f"--vlm-url/--vlm-model: {exc}") from None
 
 
 def predict(args: argparse.Namespace) -> int:
@@ -101,6 +104,8 @@ def predict(args: argparse.Namespace) -> int:
     if args.memory and args.baseline:
         raise CliError("--memory and --baseline exclude each other (baselines have no memory)")
     needs_frames = args.backend == "vlm" or args.baseline == "event_driven"
+    check_output(args.out, "--out", folder=False)
+    vlm = _vlm_config(args) if args.backend == "vlm" else None
     day = _load_day(args.day, needs_frames)
     memory = _load_memory(args.memory)
     if needs_frames and not day.rendered:
@@ -109,11 +114,7 @@ def predict(args: argparse.Namespace) -> int:
         )
     catalog = day.catalog
     predictor = make_predictor(
-        catalog,
-        memory,
-        backend=args.backend,
-        baseline=args.baseline,
-        vlm=_vlm_config(args) if args.backend == "vlm" else None,
+        catalog, memory, backend=args.backend, baseline=args.baseline, vlm=vlm
     )
     decisions = replay(predictor, day, frames=needs_frames)
     errors = fired = 0
@@ -151,16 +152,13 @@ def reflect(args: argparse.Namespace) -> int:
         format_of(args.out)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    check_output(args.out, "--out", folder=False)
+    vlm = _vlm_config(args, reflector=True) if args.backend == "vlm" else None
     day = _load_day(args.day, args.backend == "vlm")
     prior = _load_memory(args.memory)
     if args.backend == "vlm" and not day.rendered:
         raise CliError(f"{args.day}: has no frames; the vlm reflector watches the day's video")
-    reflector = make_reflector(
-        args.kind,
-        day.catalog,
-        backend=args.backend,
-        vlm=_vlm_config(args, reflector=True) if args.backend == "vlm" else None,
-    )
+    reflector = make_reflector(args.kind, day.catalog, backend=args.backend, vlm=vlm)
     result = reflector.reflect(day.observation(feedback=args.feedback), prior)
     if result.memory is None:
         raise CliError(f"reflection failed: {result.error}", EXIT_SERVER)

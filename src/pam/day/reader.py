@@ -9,13 +9,15 @@ problem raises ``DayFormatError`` naming the file, the line and the field.
 from __future__ import annotations
 
 import csv
-import json
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+from pam import datafile
+from pam.datafile import DataFileError
 from pam.day import format as fmt
 from pam.day.truth import NO_ACT, ActionRecord, FrameLabel, TaskOccurrence
 from pam.memory.catalog import TaskCatalog
@@ -23,17 +25,8 @@ from pam.perception import DayObservation, RobotOutcome, SceneEvent, SceneState
 from pam.schema import SchemaValidator
 
 
-class DayFormatError(ValueError):
+class DayFormatError(DataFileError):
     """A day folder that does not follow pam.day/v2: names the file, line and field."""
-
-    def __init__(
-        self, file: Path | str, message: str, *, line: int | None = None, field: str = ""
-    ) -> None:
-        self.file = str(file)
-        self.line = line
-        self.field = field
-        where = self.file + (f":{line}" if line is not None else "")
-        super().__init__(f"{where}: {field + ': ' if field else ''}{message}")
 
 
 @dataclass(frozen=True)
@@ -143,42 +136,28 @@ class Day:
 def read_jsonl(path: Path, validator: SchemaValidator) -> Iterator[dict[str, Any]]:
     """The records of a JSON-lines file, each checked; DayFormatError at the first bad line."""
     try:
-        fh = path.open(encoding="utf-8")
-    except OSError as exc:
-        raise DayFormatError(path, f"cannot be read ({exc.strerror})") from None
-    with fh:
-        n = 0
-        try:
-            for n, line in enumerate(fh, 1):  # noqa: B007  (n is reported on a decode error)
-                if not line.strip():
-                    continue
-                try:
-                    record = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise DayFormatError(path, f"not valid JSON ({exc.msg})", line=n) from None
-                except RecursionError:
-                    raise DayFormatError(
-                        path, "not valid JSON (nested too deeply)", line=n
-                    ) from None
-                issues = validator.issues(record)
-                if issues:
-                    raise DayFormatError(path, issues[0].message, line=n, field=issues[0].path)
-                yield record
-        except UnicodeDecodeError:
-            raise DayFormatError(path, "not UTF-8 text", line=n + 1) from None
+        for n, record in datafile.iter_json_lines(path):
+            issues = validator.issues(record)
+            if issues:
+                raise DayFormatError(path, issues[0].message, line=n, field=issues[0].path)
+            yield record
+    except DayFormatError:
+        raise
+    except DataFileError as exc:
+        raise _as_day_error(exc) from None
+
+
+def _as_day_error(exc: DataFileError) -> DayFormatError:
+    return DayFormatError(exc.file, exc.message, line=exc.line, field=exc.field)
 
 
 def _read_json(path: Path) -> Any:
     if not path.exists():
         raise DayFormatError(path, "missing")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise DayFormatError(path, "not UTF-8 text") from None
-    except json.JSONDecodeError as exc:
-        raise DayFormatError(path, f"not valid JSON ({exc.msg})", line=exc.lineno) from None
-    except RecursionError:
-        raise DayFormatError(path, "not valid JSON (nested too deeply)") from None
+        return datafile.parse_json(datafile.read_text(path), path)
+    except DataFileError as exc:
+        raise _as_day_error(exc) from None
 
 
 def _required(path: Path) -> Path:
@@ -191,7 +170,7 @@ def load_day(path: str | Path, *, check_frames: bool = True) -> Day:
     """Load and check the perceived part of a day folder; DayFormatError names the problem."""
     root = Path(path)
     if not root.is_dir():
-        raise DayFormatError(root, "not a directory")
+        raise DayFormatError(root, "not a folder" if root.exists() else "no such folder")
     meta_path = root / fmt.META
     meta = _read_json(meta_path)
     if isinstance(meta, dict) and meta.get("format") not in (None, fmt.DAY_FORMAT):
@@ -312,6 +291,10 @@ def _load_labels(path: Path, known: set[str], frames: int) -> tuple[FrameLabel, 
                     raise DayFormatError(
                         path, f"expected an integer frame and a number t_s, got {row}", line=n
                     ) from None
+                if not math.isfinite(t_s):
+                    raise DayFormatError(
+                        path, f"must be a finite number, got {row['t_s']}", line=n, field="t_s"
+                    )
                 if frame != len(out):
                     raise DayFormatError(
                         path, f"expected frame {len(out)}, got {frame}", line=n, field="frame"
@@ -326,6 +309,10 @@ def _load_labels(path: Path, known: set[str], frames: int) -> tuple[FrameLabel, 
                 out.append(FrameLabel(frame, t_s, row["label"]))
     except UnicodeDecodeError:
         raise DayFormatError(path, "not UTF-8 text") from None
+    except csv.Error as exc:  # a NUL byte, a field over the csv module's size limit
+        raise DayFormatError(path, f"not valid CSV ({exc})") from None
+    except OSError as exc:
+        raise DayFormatError(path, f"cannot be read ({exc.strerror or exc})") from None
     if len(out) != frames:
         raise DayFormatError(path, f"{len(out)} labelled frames, but meta.json says {frames}")
     return tuple(out)

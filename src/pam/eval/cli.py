@@ -8,7 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from pam.cli.main import EXIT_USAGE, CliError
+from pam.cli.main import EXIT_USAGE, CliError, check_output
+from pam.datafile import DataFileError
 
 CONDITIONS_HELP = (
     "comma-separated subset of zero_shot,event_driven,lit,list,fsm,fsm_frozen (default: all)"
@@ -120,9 +121,14 @@ def _render(args, needs_frames: bool):
     if args.render:
         try:
             w, h = (int(x) for x in args.render.lower().split("x"))
-        except ValueError:
-            raise CliError(f"--render: expected WxH like 320x240, got {args.render!r}") from None
-        return RenderConfig(width=w, height=h)
+            return RenderConfig(width=w, height=h)
+        except ValueError as exc:
+            detail = (
+                str(exc)
+                if "must be" in str(exc)
+                else f"expected WxH like 320x240, got {args.render!r}"
+            )
+            raise CliError(f"--render: {detail}") from None
     if needs_frames:
         return (
             RenderConfig(width=320, height=240)
@@ -138,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
     from pam.day import DayFormatError
     from pam.eval.conditions import MAIN, parse_conditions, transfer_conditions
     from pam.eval.datasets import EVAL_NOISE, folder_chain, generated_chain
+    from pam.eval.runner import load_records
     from pam.sim.captions import CaptionBankError
     from pam.sim.perception import Perception
     from pam.sim.routine import RoutineError, load_routine
@@ -182,12 +189,19 @@ def run(args: argparse.Namespace) -> int:
     if routine is None:  # read and check every day before anything is written
         try:
             recorded = folder_chain(args.days_dir, args.days)
-        except (DayFormatError, FileNotFoundError) as exc:
+        except DayFormatError as exc:
             raise CliError(f"--days-dir: {exc}") from None
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out: Path = check_output(args.out, "--out", folder=True)
+    try:  # an earlier run's records, which this run resumes from
+        load_records(out / "records.jsonl")
+    except DataFileError as exc:
+        raise CliError(f"--out: {exc}") from None
+    try:
+        predictor, reflector = _backends(args, backend)
+    except ValueError as exc:  # a VLM setting
+        raise CliError(f"--vlm-url/--vlm-model: {exc}") from None
+    out.mkdir(parents=True, exist_ok=True)  # inputs all checked: the first write
     store = _store(args, out)
-    predictor, reflector = _backends(args, backend)
     from pam.eval.runner import Evaluation
 
     def chains_for(r, seed: int, seen: Perception = perception):

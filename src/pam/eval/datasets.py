@@ -81,6 +81,8 @@ def folder_chain(root: Path, n_days: int | None = None) -> DayChain:
     Every evaluation day must have its truth (labels, task occurrences) to be scored; it is
     checked here, before anything runs. The training day needs only its perceived part."""
     root = Path(root)
+    if not root.is_dir():
+        raise DayFormatError(root, "no such folder" if not root.exists() else "not a folder")
     folders = sorted(p for p in root.iterdir() if p.is_dir() and p.name.startswith("day_"))
     if not folders:
         raise DayFormatError(root, "no day_NN folders")

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pam import datafile
+from pam.datafile import DataFileError
 from pam.day import Day
 from pam.eval.conditions import Condition
 from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
@@ -165,13 +167,7 @@ class Evaluation:
         self.done = self._load_done()
 
     def _load_done(self) -> dict[tuple[str, str, int, int], dict[str, Any]]:
-        done = {}
-        if self.records_path.exists():
-            for line in self.records_path.read_text().splitlines():
-                if line.strip():
-                    r = json.loads(line)
-                    done[(r["experiment"], r["condition"], r["seed"], r["day"])] = r
-        return done
+        return load_records(self.records_path, repair=True)
 
     def _key(self, cond: Condition, seed: int, scenario: str) -> MemoryKey:
         return MemoryKey(
@@ -279,3 +275,35 @@ class Evaluation:
         found, last = self._memory_for(key, len(days) + 1)
         result.final_memory = last if found else memory
         return result
+
+
+def load_records(
+    path: Path, *, repair: bool = False
+) -> dict[tuple[str, str, int, int], dict[str, Any]]:
+    """The records of an earlier run, by (experiment, condition, seed, day); {} when none.
+
+    A last line cut short (the run was killed mid-write) is left out, so that day runs
+    again, and with ``repair`` cut from the file, so that appending stays clean. Any other
+    bad line is a DataFileError naming the file and the line.
+    """
+    if not path.exists():
+        return {}
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise DataFileError(path, f"cannot be read ({exc.strerror or exc})") from None
+    complete = data[: data.rfind(b"\n") + 1]
+    if repair and len(complete) < len(data):
+        with path.open("r+b") as fh:
+            fh.truncate(len(complete))
+    done = {}
+    for n, raw in enumerate(complete.splitlines(), 1):
+        text = datafile.decode(raw, path, line=n)
+        if not text.strip():
+            continue
+        r = datafile.parse_json(text, path, line=n)
+        try:
+            done[(r["experiment"], r["condition"], r["seed"], r["day"])] = r
+        except (KeyError, TypeError):
+            raise DataFileError(path, "not a record of pam eval", line=n) from None
+    return done

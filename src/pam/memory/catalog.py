@@ -13,8 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from pam import datafile
 from pam.memory.action import Action, ActionFormatError, normalize_object, parse_action
 
 NO_ACT = -1
@@ -154,10 +153,9 @@ class TaskCatalog:
 
     @classmethod
     def load(cls, path: str | Path) -> TaskCatalog:
-        path = Path(path)
-        with path.open() as fh:
-            data = yaml.safe_load(fh)
-        return cls.from_dict(data, source=str(path))
+        """A catalogue YAML file; ValueError (``pam.datafile.DataFileError`` for a file that
+        cannot be read or parsed) naming the file and the field."""
+        return cls.from_dict(datafile.load(path, "yaml"), source=str(path))
 
 
 _DATA = Path(__file__).resolve().parent.parent / "data" / "catalogs"

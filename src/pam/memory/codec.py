@@ -9,13 +9,14 @@ memory without metadata serialises exactly as the paper's JSON.
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import yaml
 
+from pam import datafile
+from pam.datafile import DataFileError, Format
 from pam.memory.model import (
     FsmMemory,
     ListMemory,
@@ -28,11 +29,10 @@ from pam.memory.model import (
 )
 from pam.memory.validate import MemoryValidationError, Report, _normalize_on_key, validate
 
-Format = Literal["json", "yaml"]
 
-
-class MemoryFormatError(ValueError):
-    """The text is not well-formed JSON or YAML; the message says where."""
+class MemoryFormatError(DataFileError):
+    """The text is not well-formed JSON or YAML (or the file cannot be read); names the file
+    and the line, or the field of a number that is not finite."""
 
 
 # --- dicts -------------------------------------------------------------------------------
@@ -153,42 +153,30 @@ def strip_meta(memory: Memory) -> Memory:
 # --- text --------------------------------------------------------------------------------
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads only true/false as booleans (YAML 1.2), so ``on:`` stays 'on'."""
-
-
-_Loader.yaml_implicit_resolvers = {
-    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
-    for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-
-
-def parse_text(text: str, fmt: Format) -> Any:
-    """Parse JSON or YAML into plain data; raises MemoryFormatError with line and column."""
-    if fmt == "json":
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise MemoryFormatError(f"line {exc.lineno}, column {exc.colno}: {exc.msg}") from None
+def parse_text(text: str, fmt: Format, source: str = "<text>") -> Any:
+    """Parse JSON or YAML into plain data (``pam.datafile``'s checks: depth, finite numbers,
+    YAML 1.2 booleans so ``on:`` stays 'on'); raises MemoryFormatError with the line."""
     try:
-        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise MemoryFormatError(f"{where}{problem}") from None
+        return datafile.parse(text, fmt, source)
+    except DataFileError as exc:
+        raise _format_error(exc) from None
+
+
+def read_data(path: str | Path) -> Any:
+    """A memory file's plain data, not yet validated (format by extension)."""
+    try:
+        return datafile.load(path)
+    except DataFileError as exc:
+        raise _format_error(exc) from None
+
+
+def _format_error(exc: DataFileError) -> MemoryFormatError:
+    return MemoryFormatError(exc.file, exc.message, line=exc.line, field=exc.field)
 
 
 def loads(text: str, fmt: Format = "json", *, source: str = "") -> Memory:
     """Parse and validate a memory from JSON or YAML text."""
-    try:
-        data = parse_text(text, fmt)
-    except MemoryFormatError as exc:
-        raise MemoryFormatError(f"{source}: {exc}" if source else str(exc)) from None
-    return from_dict(data, source=source)
+    return from_dict(parse_text(text, fmt, source or "<text>"), source=source)
 
 
 def dumps(memory: Memory, fmt: Format = "json", *, include_meta: bool = True) -> str:
@@ -199,20 +187,16 @@ def dumps(memory: Memory, fmt: Format = "json", *, include_meta: bool = True) ->
 
 
 def format_of(path: str | Path) -> Format:
-    """'yaml' for .yaml/.yml, 'json' for .json; ValueError otherwise."""
-    suffix = Path(path).suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        return "yaml"
-    if suffix == ".json":
-        return "json"
-    raise ValueError(f"{path}: cannot tell the format from {suffix!r}; use .json, .yaml or .yml")
+    """'yaml' for .yaml/.yml, 'json' for .json; ValueError (a MemoryFormatError) otherwise."""
+    try:
+        return datafile.format_of(path)
+    except DataFileError as exc:
+        raise _format_error(exc) from None
 
 
 def load(path: str | Path) -> Memory:
     """Read and validate a memory file (.json, .yaml or .yml)."""
-    path = Path(path)
-    fmt = format_of(path)
-    return loads(path.read_text(encoding="utf-8"), fmt, source=str(path))
+    return from_dict(read_data(path), source=str(path))
 
 
 def save(memory: Memory, path: str | Path, *, include_meta: bool = True) -> None:

@@ -17,8 +17,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from pam import datafile
+from pam.datafile import DataFileError
 from pam.schema import SchemaIssue
 
 CAPTIONS_DIR = Path(__file__).resolve().parent.parent / "data" / "captions"
@@ -41,14 +41,14 @@ DURATIVE = frozenset({"pour", "eat", "drink", "use", "wipe", "type"})
 AT_START = frozenset({"enter", "leave"})
 
 
-class CaptionBankError(ValueError):
+class CaptionBankError(DataFileError):
     """A caption bank that cannot be used; ``issues`` holds every problem found."""
 
     def __init__(self, source: str, issues: list[SchemaIssue]) -> None:
         self.source = source
         self.issues = issues
         lines = "\n".join(f"  {i}" for i in issues)
-        super().__init__(f"{source}: invalid caption bank ({len(issues)} problem(s)):\n{lines}")
+        super().__init__(source, f"invalid caption bank ({len(issues)} problem(s)):\n{lines}")
 
 
 def display_name(name: str) -> str:
@@ -67,7 +67,16 @@ class CaptionBank:
 
 
 def _fields(template: str) -> set[str]:
-    return {f for _, f, _, _ in string.Formatter().parse(template) if f is not None}
+    """The placeholders of a template; ValueError for a malformed one, or one with a format
+    spec or conversion (``{o:>999999999}`` would make a caption of a gigabyte)."""
+    fields = set()
+    for _, name, spec, conversion in string.Formatter().parse(template):
+        if name is None:
+            continue
+        if spec or conversion:
+            raise ValueError(f"placeholder {{{name}}} takes no format spec or conversion")
+        fields.add(name)
+    return fields
 
 
 def parse_caption_bank(data: Any, *, source: str = "<captions>") -> CaptionBank:
@@ -163,19 +172,9 @@ def load_caption_bank(name_or_path: str | Path = "default") -> CaptionBank:
                 [SchemaIssue("", f"no such file or shipped bank (shipped: {known})")],
             )
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CaptionBankError(
-            str(path), [SchemaIssue("", f"cannot be read ({exc.strerror})")]
-        ) from None
-    except UnicodeDecodeError:
-        raise CaptionBankError(str(path), [SchemaIssue("", "not UTF-8 text")]) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else ""
-        raise CaptionBankError(
-            str(path), [SchemaIssue(where, f"not valid YAML ({getattr(exc, 'problem', exc)})")]
-        ) from None
+        data = datafile.parse_yaml(datafile.read_text(path), str(path))
+    except DataFileError as exc:
+        raise CaptionBankError(str(path), [exc.as_issue()]) from None
     return parse_caption_bank(data, source=str(path))
 
 

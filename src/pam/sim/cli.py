@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
-from pam.cli.main import EXIT_OK, CliError
+from pam.cli.main import EXIT_OK, CliError, check_output
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -112,6 +113,7 @@ def _generate(args: argparse.Namespace) -> int:
     from pam.sim.perception import Perception, PerceptionNoise
 
     routine = _load(args.routine)
+    check_output(Path(args.out), "--out", folder=True)
     try:
         noise = PerceptionNoise(
             miss=args.miss,
@@ -184,11 +186,9 @@ def _check(args: argparse.Namespace) -> int:
 
 def _is_caption_bank(path: str) -> bool:
     """Whether ``path`` is a file that says it is a caption bank (format pam.captions/v1)."""
-    from pathlib import Path
-
-    p = Path(path)
     try:
-        head = p.read_text(encoding="utf-8", errors="replace")[:4000] if p.is_file() else ""
+        with open(path, "rb") as fh:
+            head = fh.read(4000)  # the head only: the loader checks the whole file
     except OSError:
         return False
-    return "pam.captions/v1" in head
+    return b"pam.captions/v1" in head

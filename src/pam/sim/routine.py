@@ -18,8 +18,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from pam import datafile
+from pam.datafile import DataFileError
 from pam.memory.action import normalize_object
 from pam.memory.catalog import Task, TaskCatalog
 from pam.schema import SchemaIssue, SchemaValidator
@@ -63,14 +63,14 @@ PERSON_KIND_FOR_PLACE = {
 }
 
 
-class RoutineError(ValueError):
+class RoutineError(DataFileError):
     """A routine file that cannot be used; ``issues`` holds every problem found."""
 
     def __init__(self, source: str, issues: list[SchemaIssue]) -> None:
         self.source = source
         self.issues = issues
         lines = "\n".join(f"  {i}" for i in issues)
-        super().__init__(f"{source}: invalid routine ({len(issues)} problem(s)):\n{lines}")
+        super().__init__(source, f"invalid routine ({len(issues)} problem(s)):\n{lines}")
 
 
 @dataclass(frozen=True)
@@ -341,9 +341,9 @@ def load_routine(name_or_path: str | Path) -> Routine:
     path = resolve_routine_path(name_or_path)
     source = str(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise RoutineError(source, [SchemaIssue("", f"not valid YAML: {exc}")]) from None
+        data = datafile.parse_yaml(datafile.read_text(path), source)
+    except DataFileError as exc:
+        raise RoutineError(source, [exc.as_issue()]) from None
     return parse_routine(data, source=source)
 
 
