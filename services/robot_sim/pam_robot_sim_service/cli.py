@@ -9,6 +9,7 @@ from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.opengl import HELP as HEADLESS_HELP
 from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
 
 
@@ -62,7 +63,8 @@ def register(services: argparse._SubParsersAction) -> None:
             "Zenoh bus: scene events, scene state and arm state per tick, left_back/right_back "
             "renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
             "Answers pick-and-place requests on pam/<robot>/sim/pick_place. Declares the "
-            "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM."
+            "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM. "
+            + HEADLESS_HELP
         ),
         epilog="examples:\n"
         "  pam serve robot_sim --routine scenario_a --day 1 --rate 10 --render 320x240\n"

@@ -13,7 +13,6 @@ thread and a reply names the simulated time it was decided at.
 from __future__ import annotations
 
 import json
-import os
 import queue
 import threading
 import time
@@ -28,6 +27,7 @@ from pam.bus.service import declare_health
 from pam.bus.service_keys import SIM_EVENTS, SIM_PICK_PLACE
 from pam.bus.session import open_session, publish
 from pam.day import DayWriter
+from pam.opengl import choose_platform
 from pam.perception import wire as perception_wire
 from pam.sim.desk import DayResult, DeskSim
 from pam.sim.generate import write_logs
@@ -67,7 +67,7 @@ class RobotSimService:
     def run(self) -> int:
         """Play the days; returns the exit status (0: played out or stopped)."""
         cfg = self.config
-        os.environ.setdefault("MUJOCO_GL", "egl")  # headless renders (no display here)
+        choose_platform()  # headless renders; a no-op after pam's entry point chose it
         with open_session(cfg.zenoh) as session:
             self.session = session
             qable = session.declare_queryable(SIM_PICK_PLACE.key(cfg.robot), self._requests.put)

@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 from pam.datafile import DataFileError
+from pam.opengl import choose_platform
 
 # Areas, in the order --help lists them.
 AREAS = (
@@ -87,6 +88,7 @@ def report_error(message: str, status: int, *, as_json: bool = False) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    choose_platform()  # before anything imports MuJoCo
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from pam.cli.main import EXIT_SERVER, CliError
+from pam.opengl import HELP as HEADLESS_HELP
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "camera recording each day, the predictor, the reflector and a rerun dashboard) for "
         "--days days of Scenario A: the robot watches, assists, reflects each night and improves. "
         "Part 2 runs `pam eval` on Scenarios A and B and the A->B / B->A transfer, and writes the "
-        "report with the paper's figures.",
+        "report with the paper's figures. " + HEADLESS_HELP,
         epilog="example: pam demo --out runs/demo\n         pam demo --skip-eval --days 2 --rate 40",
     )
     p.add_argument(

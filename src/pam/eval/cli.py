@@ -10,6 +10,7 @@ from pathlib import Path
 
 from pam.cli.main import EXIT_USAGE, CliError, check_output
 from pam.datafile import DataFileError
+from pam.opengl import HELP as HEADLESS_HELP
 
 CONDITIONS_HELP = (
     "comma-separated subset of zero_shot,event_driven,lit,list,fsm,fsm_frozen (default: all)"
@@ -23,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Run days 1..N in order for every condition and seed: predictions per tick, "
         "the memory persisting across days and rewritten by the reflector each night. Writes "
         "DIR/metrics.json (schema pam.metrics/v1), DIR/report.md and DIR/*.png. An interrupted "
-        "run resumes where it stopped (same --out).",
+        "run resumes where it stopped (same --out). Generated days are rendered when a condition "
+        "needs frames (event_driven, the vlm backend). " + HEADLESS_HELP,
         epilog="example: pam eval --routine scenario_a --days 5 --seeds 3 --out runs/a\n"
         "         pam eval --routine scenario_b --transfer-from scenario_a --out runs/a2b\n"
         "         pam eval --days-dir my_days/ --conditions zero_shot,fsm --vlm-url http://gpu:8000/v1 --out runs/real",

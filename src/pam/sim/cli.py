@@ -13,13 +13,19 @@ import sys
 from pathlib import Path
 
 from pam.cli.main import EXIT_OK, CliError, check_output
+from pam.opengl import HELP as HEADLESS_HELP
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("sim", help="the simulated desk: routines and day datasets")
     sub = parser.add_subparsers(dest="sim_command", metavar="SIM_COMMAND", required=True)
 
-    gen = sub.add_parser("generate", help="play a routine for N days and write one folder per day")
+    gen = sub.add_parser(
+        "generate",
+        help="play a routine for N days and write one folder per day",
+        description="Play a routine for N days and write one day folder (pam.day/v2) per day, "
+        f"with rendered frames unless --no-render. {HEADLESS_HELP}",
+    )
     gen.add_argument(
         "--routine",
         required=True,

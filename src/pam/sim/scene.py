@@ -7,7 +7,8 @@ joint, both named as the object. The mannequin is a set of mocap capsules posed 
 world model each frame (kinematic: no physics is stepped). Cameras ``left_back`` and
 ``right_back`` stand behind the robot mount at table height, looking at the person.
 
-Render with ``MUJOCO_GL=egl`` on a machine without a display.
+Without a display MuJoCo needs ``MUJOCO_GL=egl`` (or ``osmesa``) before it is imported; the
+``pam`` entry point sets it when it is unset (``pam.opengl.choose_platform``).
 """
 
 from __future__ import annotations

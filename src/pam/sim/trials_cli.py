@@ -7,13 +7,14 @@ pam sim trials --routine scenario_a [--policy skill|lerobot --checkpoint DIR] [-
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pam.cli.main import EXIT_OK, EXIT_USAGE, CliError
+from pam.opengl import HELP as HEADLESS_HELP
+from pam.opengl import choose_platform
 
 if TYPE_CHECKING:
     from pam.executor.interface import PolicyFactory
@@ -25,7 +26,10 @@ if TYPE_CHECKING:
 def register_trials(sub: argparse._SubParsersAction) -> None:
     """Add the ``trials`` subcommand to ``pam sim``."""
     trials = sub.add_parser(
-        "trials", help="seeded pick-and-place trials of each task with the FR3 at the desk"
+        "trials",
+        help="seeded pick-and-place trials of each task with the FR3 at the desk",
+        description="Seeded pick-and-place trials of each task with the FR3 at the desk; a "
+        f"LeRobot policy sees rendered camera views. {HEADLESS_HELP}",
     )
     trials.add_argument("--routine", required=True, help="a routine YAML file, or scenario_a/b")
     trials.add_argument(
@@ -98,7 +102,7 @@ def _lerobot_policy(checkpoint: str | None, device: str) -> PolicyChoice:
     """The trials' policy choice for a LeRobot checkpoint (exit 2 when unavailable)."""
     if not checkpoint:
         raise CliError("--policy lerobot needs --checkpoint DIR (a pretrained_model directory)")
-    os.environ.setdefault("MUJOCO_GL", "egl")  # the policy reads rendered camera views
+    choose_platform()  # the policy reads rendered camera views (pam's entry point did this)
     try:
         from pam.executor.lerobot_policy import CheckpointError, LeRobotPolicy
     except ImportError as exc:
