@@ -8,7 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-from pam.cli.main import EXIT_USAGE, CliError
+from pam.cli.main import EXIT_USAGE, CliError, check_output
+from pam.datafile import DataFileError
+from pam.opengl import HELP as HEADLESS_HELP
 
 CONDITIONS_HELP = (
     "comma-separated subset of zero_shot,event_driven,lit,list,fsm,fsm_frozen (default: all)"
@@ -22,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Run days 1..N in order for every condition and seed: predictions per tick, "
         "the memory persisting across days and rewritten by the reflector each night. Writes "
         "DIR/metrics.json (schema pam.metrics/v1), DIR/report.md and DIR/*.png. An interrupted "
-        "run resumes where it stopped (same --out).",
+        "run resumes where it stopped (same --out). Generated days are rendered when a condition "
+        "needs frames (event_driven, the vlm backend). " + HEADLESS_HELP,
         epilog="example: pam eval --routine scenario_a --days 5 --seeds 3 --out runs/a\n"
         "         pam eval --routine scenario_b --transfer-from scenario_a --out runs/a2b\n"
         "         pam eval --routine scenario_a --change-on 3 --variant pill_before_eating --out runs/change\n"
@@ -141,9 +144,14 @@ def _render(args, needs_frames: bool):
     if args.render:
         try:
             w, h = (int(x) for x in args.render.lower().split("x"))
-        except ValueError:
-            raise CliError(f"--render: expected WxH like 320x240, got {args.render!r}") from None
-        return RenderConfig(width=w, height=h)
+            return RenderConfig(width=w, height=h)
+        except ValueError as exc:
+            detail = (
+                str(exc)
+                if "must be" in str(exc)
+                else f"expected WxH like 320x240, got {args.render!r}"
+            )
+            raise CliError(f"--render: {detail}") from None
     if needs_frames:
         return (
             RenderConfig(width=320, height=240)
@@ -159,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
     from pam.day import DayFormatError
     from pam.eval.conditions import parse_conditions
     from pam.eval.datasets import EVAL_NOISE, folder_chain
+    from pam.eval.runner import load_records
     from pam.sim.captions import CaptionBankError
     from pam.sim.routine import RoutineError, load_routine
 
@@ -204,8 +213,22 @@ def run(args: argparse.Namespace) -> int:
     if routine is None:  # read and check every day before anything is written
         try:
             recorded = folder_chain(args.days_dir, args.days)
-        except (DayFormatError, FileNotFoundError) as exc:
+        except DayFormatError as exc:
             raise CliError(f"--days-dir: {exc}") from None
+    out: Path = check_output(args.out, "--out", folder=True)
+    try:  # an earlier run's records, which this run resumes from
+        load_records(out / "records.jsonl")
+    except DataFileError as exc:
+        raise CliError(f"--out: {exc}") from None
+    vlm = {}
+    if backend == "vlm":
+        from pam.vlm.chat import VlmConfig
+
+        vlm = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
+        try:
+            VlmConfig(**vlm), VlmConfig.for_reflector(**vlm)
+        except ValueError as exc:  # a VLM setting
+            raise CliError(f"--vlm-url/--vlm-model: {exc}") from None
     n_seeds = args.seeds if routine is not None or backend == "vlm" else 1
     if routine is None and args.seeds > 1 and backend == "embedded":
         print(
@@ -214,7 +237,6 @@ def run(args: argparse.Namespace) -> int:
         )
     from pam.eval.plan import EvalPlan, default_jobs, run_plan
 
-    out: Path = args.out
     plan = EvalPlan(
         out=out,
         days=args.days,
@@ -229,12 +251,10 @@ def run(args: argparse.Namespace) -> int:
         change=change,
         recorded=recorded,
         memory_addr=args.memory_addr,
-        vlm={"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.vlm_api_key}
-        if backend == "vlm"
-        else {},
+        vlm=vlm,
     )
     jobs = args.jobs if args.jobs is not None else default_jobs(plan)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)  # inputs all checked: the first write
     bar = _progress(plan.total_days(), args.quiet)
     start = time.perf_counter()
     try:
@@ -323,12 +343,9 @@ def _progress(total: int, quiet: bool):
 def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> int:
     from pam.eval.aggregate import metrics_document
     from pam.eval.plan import sort_records
+    from pam.eval.runner import load_records
 
-    records = sort_records(
-        json.loads(line)
-        for line in (out / "records.jsonl").read_text().splitlines()
-        if line.strip()
-    )
+    records = sort_records(load_records(out / "records.jsonl").values())
     config = {
         "routine": args.routine,
         "days_dir": str(args.days_dir) if args.days_dir else None,

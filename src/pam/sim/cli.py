@@ -10,15 +10,22 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
-from pam.cli.main import EXIT_OK, CliError
+from pam.cli.main import EXIT_OK, CliError, check_output
+from pam.opengl import HELP as HEADLESS_HELP
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("sim", help="the simulated desk: routines and day datasets")
     sub = parser.add_subparsers(dest="sim_command", metavar="SIM_COMMAND", required=True)
 
-    gen = sub.add_parser("generate", help="play a routine for N days and write one folder per day")
+    gen = sub.add_parser(
+        "generate",
+        help="play a routine for N days and write one folder per day",
+        description="Play a routine for N days and write one day folder (pam.day/v2) per day, "
+        f"with rendered frames unless --no-render. {HEADLESS_HELP}",
+    )
     gen.add_argument(
         "--routine",
         required=True,
@@ -112,6 +119,7 @@ def _generate(args: argparse.Namespace) -> int:
     from pam.sim.perception import Perception, PerceptionNoise
 
     routine = _load(args.routine)
+    check_output(Path(args.out), "--out", folder=True)
     try:
         noise = PerceptionNoise(
             miss=args.miss,
@@ -184,11 +192,9 @@ def _check(args: argparse.Namespace) -> int:
 
 def _is_caption_bank(path: str) -> bool:
     """Whether ``path`` is a file that says it is a caption bank (format pam.captions/v1)."""
-    from pathlib import Path
-
-    p = Path(path)
     try:
-        head = p.read_text(encoding="utf-8", errors="replace")[:4000] if p.is_file() else ""
+        with open(path, "rb") as fh:
+            head = fh.read(4000)  # the head only: the loader checks the whole file
     except OSError:
         return False
-    return "pam.captions/v1" in head
+    return b"pam.captions/v1" in head
