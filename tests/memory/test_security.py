@@ -44,6 +44,27 @@ def test_writes_need_the_token_reads_do_not(make_server, day1) -> None:
     assert [i.version for i in server.store.history(ALICE)] == [1]
 
 
+def test_adding_feedback_needs_the_token_listing_does_not(make_server) -> None:
+    server = make_server(token=TOKEN)
+    for token in (None, "wrong"):
+        with (
+            RemoteMemoryStore(server.address, token=token, timeout=5) as anon,
+            pytest.raises(Unauthorized),
+        ):
+            anon.add_feedback(ALICE, 1, "Don't bring me the milk.")
+    assert list(server.store.list_feedback(ALICE)) == []
+    with RemoteMemoryStore(server.address, token=TOKEN, timeout=5) as writer:
+        entry = writer.add_feedback(ALICE, 1, "Don't bring me the milk.")
+    with RemoteMemoryStore(server.address, timeout=5) as reader:
+        assert list(reader.list_feedback(ALICE, 1)) == [entry]
+    with grpc.insecure_channel(server.address) as ch:
+        req = pb.AddFeedbackRequest(key=pb.MemoryKey(user="alice", name="fsm"), day=1, text="x")
+        with pytest.raises(grpc.RpcError) as info:
+            pb_grpc.MemoryServiceStub(ch).AddFeedback(req, timeout=5)
+    assert info.value.code() == grpc.StatusCode.UNAUTHENTICATED
+    assert [e.id for e in server.store.list_feedback(ALICE)] == [entry.id]
+
+
 def test_unauthenticated_status_on_the_wire(make_server, day1) -> None:
     server = make_server(token=TOKEN)
     with grpc.insecure_channel(server.address) as ch:

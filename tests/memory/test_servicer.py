@@ -182,6 +182,45 @@ def test_stopping_the_server_ends_watches_with_unavailable(make_server, day1) ->
     assert info.value.code() == grpc.StatusCode.UNAVAILABLE
 
 
+def test_add_and_list_feedback_on_the_wire(server, stub) -> None:
+    add = pb.AddFeedbackRequest(key=KEY, day=2, text="Please don't bring me the milk.")
+    entry = stub.AddFeedback(add, timeout=5)  # no memory under KEY yet: allowed
+    assert (entry.key.user, entry.day, entry.author, entry.id) == ("alice", 2, pb.AUTHOR_PERSON, 1)
+    stub.AddFeedback(pb.AddFeedbackRequest(key=KEY, day=3, text="Thanks."), timeout=5)
+    stored = server.store.list_feedback(ALICE)
+    assert [(e.day, e.text, e.author) for e in stored] == [
+        (2, "Please don't bring me the milk.", "person"),
+        (3, "Thanks.", "person"),
+    ]
+    every = stub.ListFeedback(pb.ListFeedbackRequest(key=KEY), timeout=5).entries
+    assert [e.day for e in every] == [2, 3]
+    (only,) = stub.ListFeedback(pb.ListFeedbackRequest(key=KEY, day=3), timeout=5).entries
+    assert only.text == "Thanks."
+    assert list(server.store.list()) == []  # feedback makes no memory
+
+
+@pytest.mark.parametrize(
+    ("request_", "needle"),
+    [
+        (pb.AddFeedbackRequest(key=KEY, day=0, text="ok"), "day must be an integer >= 1, got 0"),
+        (pb.AddFeedbackRequest(key=KEY, day=-4, text="ok"), "day must be an integer >= 1, got -4"),
+        (pb.AddFeedbackRequest(key=KEY, day=1, text=""), "text is empty"),
+        (pb.AddFeedbackRequest(key=KEY, day=1, text="x" * 5000), "5000 bytes of UTF-8"),
+        (pb.AddFeedbackRequest(key=KEY, day=1, text="ok", author=9), "unknown author"),
+        (pb.AddFeedbackRequest(day=1, text="ok"), "user must be a non-empty string"),
+    ],
+)
+def test_bad_feedback_is_invalid_argument_naming_the_field(server, stub, request_, needle) -> None:
+    code, details = _code(lambda: stub.AddFeedback(request_, timeout=5))
+    assert code == grpc.StatusCode.INVALID_ARGUMENT and needle in details, details
+    assert list(server.store.list_feedback(ALICE)) == []
+
+
+def test_listing_feedback_of_a_negative_day_is_invalid_argument(stub) -> None:
+    code, details = _code(lambda: stub.ListFeedback(pb.ListFeedbackRequest(key=KEY, day=-1)))
+    assert code == grpc.StatusCode.INVALID_ARGUMENT and "day must be >= 0" in details
+
+
 def test_health_check_is_serving(channel) -> None:
     health = health_pb2_grpc.HealthStub(channel)
     for service in ("", "pam.v1.MemoryService"):

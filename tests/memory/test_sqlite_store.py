@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pam.memory.sqlite_store import SqliteMemoryStore
+from pam.memory.sqlite_store import SCHEMA, SqliteMemoryStore
 from pam.memory.store import MemoryKey, StoreError
 
 ALICE = MemoryKey("alice", "fsm")
@@ -82,3 +82,26 @@ def test_a_storage_failure_is_a_store_error_and_stores_nothing(
     sqlite_store._db.execute("PRAGMA query_only = OFF")
     assert list(sqlite_store.list()) == []
     assert sqlite_store.create(ALICE, day1).version == 1
+
+
+def test_feedback_survives_reopening_and_is_immutable(tmp_path: Path) -> None:
+    with SqliteMemoryStore(tmp_path / "m.db") as s:
+        entry = s.add_feedback(ALICE, 3, "Never clear the bowl.")
+    with SqliteMemoryStore(tmp_path / "m.db") as s:
+        assert list(s.list_feedback(ALICE, 3)) == [entry]
+        with pytest.raises(sqlite3.IntegrityError, match="immutable"):
+            s._db.execute("UPDATE feedback SET text = 'rewritten'")
+        assert s.list_feedback(ALICE)[0].text == "Never clear the bowl."
+
+
+def test_a_database_from_before_feedback_gains_the_table(tmp_path: Path, day1) -> None:
+    old_schema = SCHEMA.split("CREATE TABLE IF NOT EXISTS feedback")[0]
+    db = sqlite3.connect(tmp_path / "old.db")
+    db.executescript(old_schema)
+    db.close()
+    with SqliteMemoryStore(tmp_path / "old.db") as s:
+        s.create(ALICE, day1)
+        s.add_feedback(ALICE, 1, "Don't bring me the milk.")
+    with SqliteMemoryStore(tmp_path / "old.db") as s:
+        assert s.get(ALICE).memory == day1
+        assert [e.text for e in s.list_feedback(ALICE)] == ["Don't bring me the milk."]

@@ -19,6 +19,7 @@ from pam.memory.client import RemoteMemoryStore
 from pam.memory.model import FsmMemory, State, Transition
 from pam.memory.sqlite_store import SqliteMemoryStore
 from pam.memory.store import (
+    MAX_FEEDBACK_BYTES,
     AlreadyExists,
     InvalidMemory,
     InvalidRequest,
@@ -307,3 +308,72 @@ def test_update_may_change_the_kind(store: MemoryStore, day1, list5) -> None:
     store.update(ALICE, list5, expected_version=1)
     assert store.list()[0].kind == "list"
     assert store.get(ALICE).memory == replace(list5)
+
+
+# --- feedback --------------------------------------------------------------------------------
+
+
+def test_feedback_before_the_first_memory_then_by_day(store: MemoryStore, day1) -> None:
+    first = store.add_feedback(ALICE, 1, "Please don't bring me the milk.")
+    assert (first.key, first.day, first.author, first.text) == (
+        ALICE,
+        1,
+        "person",
+        "Please don't bring me the milk.",
+    )
+    assert first.created_at.tzinfo is not None
+    with pytest.raises(NotFound):  # feedback does not make a memory
+        store.get(ALICE)
+    store.create(ALICE, day1)
+    second = store.add_feedback(ALICE, 2, "Thanks for the cereal.", author="import")
+    third = store.add_feedback(ALICE, 1, "Never clear the bowl.")
+    store.add_feedback(MemoryKey("alice", "list"), 1, "another memory")
+    assert first.id < second.id < third.id
+    assert list(store.list_feedback(ALICE)) == [first, second, third]  # oldest first
+    assert list(store.list_feedback(ALICE, 1)) == [first, third]
+    assert list(store.list_feedback(ALICE, 2)) == [second]
+    assert list(store.list_feedback(ALICE, 3)) == []
+    assert list(store.list_feedback(MemoryKey("bob", "fsm"))) == []  # unknown key: nothing
+
+
+def test_feedback_outlives_the_memory(store: MemoryStore, day1) -> None:
+    store.create(ALICE, day1)
+    entry = store.add_feedback(ALICE, 1, "Stop putting the milk away.")
+    store.delete(ALICE)
+    assert list(store.list_feedback(ALICE)) == [entry]
+
+
+def test_feedback_text_is_kept_as_written(store: MemoryStore) -> None:
+    text = "Don\u2019t bring the milk.\n\tNo longer clear the bowl — thanks! 🥣"
+    assert store.add_feedback(ALICE, 4, text).text == text
+    assert store.list_feedback(ALICE, 4)[0].text == text
+    at_cap = "é" * (MAX_FEEDBACK_BYTES // 2)  # two bytes each: exactly the cap
+    assert store.add_feedback(ALICE, 4, at_cap).text == at_cap
+
+
+@pytest.mark.parametrize(
+    ("day", "text", "author", "needle"),
+    [
+        (0, "ok", "person", "day must be an integer >= 1, got 0"),
+        (-1, "ok", "person", "day must be an integer >= 1, got -1"),
+        (1, "", "person", "text is empty"),
+        (1, " \n\t ", "person", "text is empty"),
+        (1, "x" * (MAX_FEEDBACK_BYTES + 1), "person", "text is 4097 bytes of UTF-8, at most 4096"),
+        (1, "é" * 2049, "person", "text is 4098 bytes of UTF-8, at most 4096"),
+        (1, "bad\x00byte", "person", "text has the control character"),
+        (1, "ok", "robot", "author must be one of"),
+    ],
+)
+def test_bad_feedback_is_invalid_and_stores_nothing(
+    store: MemoryStore, day, text, author, needle
+) -> None:
+    with pytest.raises(InvalidRequest) as info:
+        store.add_feedback(ALICE, day, text, author=author)
+    assert needle in info.value.message
+    assert list(store.list_feedback(ALICE)) == []
+
+
+def test_listing_feedback_of_a_bad_day_is_invalid(store: MemoryStore) -> None:
+    for day in (0, -3):
+        with pytest.raises(InvalidRequest, match="day must be an integer >= 1"):
+            store.list_feedback(ALICE, day)

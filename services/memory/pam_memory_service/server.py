@@ -27,7 +27,8 @@ from pam_memory_service.servicer import MemoryServicer
 SERVICE_NAME = memory_pb2.DESCRIPTOR.services_by_name["MemoryService"].full_name
 # The methods that change state; only these need the bearer token.
 WRITE_METHODS = frozenset(
-    f"/{SERVICE_NAME}/{m}" for m in ("CreateMemory", "UpdateMemory", "DeleteMemory", "Rollback")
+    f"/{SERVICE_NAME}/{m}"
+    for m in ("CreateMemory", "UpdateMemory", "DeleteMemory", "Rollback", "AddFeedback")
 )
 
 

@@ -26,6 +26,7 @@ from pam.memory.store import (
 )
 from pam.memory.store_wire import (
     author_from_pb,
+    feedback_to_pb,
     info_to_pb,
     key_from_pb,
     key_to_pb,
@@ -137,6 +138,23 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
             key, request.version, author=author_from_pb(request.author), reason=request.reason
         )
         return version_to_pb(mv)
+
+    @_domain
+    def AddFeedback(self, request: pb.AddFeedbackRequest, context: Any) -> pb.FeedbackEntry:
+        key = key_from_pb(request.key)
+        entry = self._store.add_feedback(
+            key, request.day, request.text, author=author_from_pb(request.author)
+        )
+        return feedback_to_pb(entry)
+
+    @_domain
+    def ListFeedback(
+        self, request: pb.ListFeedbackRequest, context: Any
+    ) -> pb.ListFeedbackResponse:
+        if request.day < 0:
+            raise InvalidRequest(f"feedback: day must be >= 0 (0 = every day), got {request.day}")
+        entries = self._store.list_feedback(key_from_pb(request.key), request.day or None)
+        return pb.ListFeedbackResponse(entries=[feedback_to_pb(e) for e in entries])
 
     def Watch(
         self, request: pb.WatchRequest, context: grpc.ServicerContext

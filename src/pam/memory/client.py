@@ -26,6 +26,7 @@ from pam.memory.diff import diff as memory_diff
 from pam.memory.model import Memory
 from pam.memory.store import (
     Author,
+    FeedbackEntry,
     MemoryDeleted,
     MemoryKey,
     MemorySummary,
@@ -34,12 +35,15 @@ from pam.memory.store import (
     WatchEvent,
     check_after_version,
     check_author,
+    check_day,
+    check_feedback_text,
     check_reason,
     check_version,
 )
 from pam.memory.store_wire import (
     author_to_pb,
     error_from_rpc,
+    feedback_from_pb,
     info_from_pb,
     key_from_pb,
     key_to_pb,
@@ -201,6 +205,21 @@ class RemoteMemoryStore:
         finally:
             finished.set()
             call.cancel()
+
+    def add_feedback(
+        self, key: MemoryKey, day: int, text: str, *, author: Author = "person"
+    ) -> FeedbackEntry:
+        req = pb.AddFeedbackRequest(
+            key=key_to_pb(key),
+            day=check_day(day),
+            text=check_feedback_text(text),
+            author=author_to_pb(check_author(author)),
+        )
+        return feedback_from_pb(self._call(self._stub.AddFeedback, req))
+
+    def list_feedback(self, key: MemoryKey, day: int | None = None) -> Sequence[FeedbackEntry]:
+        req = pb.ListFeedbackRequest(key=key_to_pb(key), day=0 if day is None else check_day(day))
+        return [feedback_from_pb(e) for e in self._call(self._stub.ListFeedback, req).entries]
 
     def close(self) -> None:
         self._channel.close()

@@ -9,6 +9,11 @@ Each memory row has an id that is never reused (AUTOINCREMENT), so a watcher can
 "deleted and created again" from "updated". Watchers in this process are woken by a
 ``threading.Condition`` after each commit; they also re-read the file a few times a
 second, which picks up writes by other processes and notices a ``stop`` event.
+
+Feedback entries live in their own table, keyed by (user, name) rather than by a memory
+row: they may come before the memory exists and outlive its deletion. Like versions they
+are immutable. The schema is created with ``IF NOT EXISTS`` on every open, so a database
+written before the table existed gains it the next time the service starts.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from pam.memory.model import Memory
 from pam.memory.store import (
     AlreadyExists,
     Author,
+    FeedbackEntry,
     MemoryDeleted,
     MemoryKey,
     MemorySummary,
@@ -38,6 +44,8 @@ from pam.memory.store import (
     WatchEvent,
     check_after_version,
     check_author,
+    check_day,
+    check_feedback_text,
     check_memory,
     check_reason,
     check_version,
@@ -63,6 +71,18 @@ CREATE TABLE IF NOT EXISTS versions (
 );
 CREATE TRIGGER IF NOT EXISTS versions_are_immutable BEFORE UPDATE ON versions
 BEGIN SELECT RAISE(ABORT, 'memory versions are immutable'); END;
+CREATE TABLE IF NOT EXISTS feedback (
+    id         INTEGER PRIMARY KEY AUTOINCREMENT,
+    user       TEXT NOT NULL,
+    name       TEXT NOT NULL,
+    day        INTEGER NOT NULL CHECK (day >= 1),
+    author     TEXT NOT NULL CHECK (author IN ('reflector', 'person', 'import')),
+    created_at TEXT NOT NULL,
+    text       TEXT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS feedback_by_day ON feedback (user, name, day);
+CREATE TRIGGER IF NOT EXISTS feedback_is_immutable BEFORE UPDATE ON feedback
+BEGIN SELECT RAISE(ABORT, 'feedback entries are immutable'); END;
 """
 
 # How often a waiting watcher re-reads the file (for stop events and other processes).
@@ -295,6 +315,35 @@ class SqliteMemoryStore:
             for mv in pending:
                 yield mv
                 after = mv.version
+
+    def add_feedback(
+        self, key: MemoryKey, day: int, text: str, *, author: Author = "person"
+    ) -> FeedbackEntry:
+        day, text, author = check_day(day), check_feedback_text(text), check_author(author)
+
+        def tx(db: sqlite3.Connection) -> FeedbackEntry:
+            created = self._clock().astimezone(UTC)
+            cur = db.execute(
+                "INSERT INTO feedback (user, name, day, author, created_at, text)"
+                " VALUES (?, ?, ?, ?, ?, ?)",
+                (key.user, key.name, day, author, created.isoformat(), text),
+            )
+            return FeedbackEntry(key, day, text, author, int(cur.lastrowid or 0), created)
+
+        return self._write(tx)  # type: ignore[return-value]
+
+    def list_feedback(self, key: MemoryKey, day: int | None = None) -> Sequence[FeedbackEntry]:
+        sql = "SELECT day, text, author, id, created_at FROM feedback WHERE user = ? AND name = ?"
+        args: tuple = (key.user, key.name)
+        if day is not None:
+            sql, args = sql + " AND day = ?", (*args, check_day(day))
+        with self._lock:
+            self._check_open()
+            rows = self._db.execute(sql + " ORDER BY id", args).fetchall()
+        return [
+            FeedbackEntry(key, d, text, author, i, datetime.fromisoformat(created))
+            for d, text, author, i, created in rows
+        ]
 
     def close(self) -> None:
         with self._changed:

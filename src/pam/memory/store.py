@@ -5,6 +5,11 @@ appends a new immutable version numbered 1, 2, 3, ... per key, with the author, 
 and the time. Updates use optimistic concurrency: the caller names the version it read,
 and a stale write raises ``VersionConflict`` and changes nothing.
 
+The store also keeps what the person said about each day (``FeedbackEntry``), addressed
+by the same key, so that the reflection of day N can read day N's feedback. Feedback does
+not need the memory to exist (the person may speak before the first reflection), and
+deleting a memory keeps its feedback.
+
 Two implementations are interchangeable behind the Protocol: ``SqliteMemoryStore`` (the
 object the memory service wraps; also usable in-process) and ``RemoteMemoryStore`` (the
 gRPC client). Callers should not care which one they hold.
@@ -29,6 +34,8 @@ AUTHORS: tuple[str, ...] = ("reflector", "person", "import")
 # Bounds on the addressing fields, so a key stays printable and fits in an index.
 MAX_KEY_PART = 128
 MAX_REASON = 2000
+# A feedback entry is a few sentences; 4 KiB of UTF-8 keeps a pasted document out.
+MAX_FEEDBACK_BYTES = 4096
 
 
 # --- errors --------------------------------------------------------------------------------
@@ -155,6 +162,32 @@ class MemoryDeleted:
 WatchEvent = MemoryVersion | MemoryDeleted
 
 
+@dataclass(frozen=True)
+class FeedbackEntry:
+    """What someone said about one day of a memory, for that day's reflection (immutable).
+
+    ``day`` is the 1-based day it is about; ``id`` grows in the order entries were added.
+    """
+
+    key: MemoryKey
+    day: int
+    text: str
+    author: Author
+    id: int
+    created_at: datetime
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "user": self.key.user,
+            "name": self.key.name,
+            "day": self.day,
+            "id": self.id,
+            "author": self.author,
+            "created_at": self.created_at.isoformat(),
+            "text": self.text,
+        }
+
+
 # --- argument checks shared by the implementations ---------------------------------------
 
 
@@ -183,6 +216,34 @@ def check_after_version(after_version: int) -> int:
     if isinstance(after_version, bool) or not isinstance(after_version, int) or after_version < 0:
         raise ValueError(f"after_version must be an integer >= 0, got {after_version!r}")
     return after_version
+
+
+def check_day(day: int) -> int:
+    """The day a feedback entry is about: an integer >= 1 (days are 1-based)."""
+    if isinstance(day, bool) or not isinstance(day, int) or day < 1:
+        raise InvalidRequest(f"feedback: day must be an integer >= 1, got {day!r}")
+    return day
+
+
+def check_feedback_text(text: str) -> str:
+    """Feedback text: not blank, at most ``MAX_FEEDBACK_BYTES`` of UTF-8, no control
+    characters but newlines and tabs. Kept as given (not stripped)."""
+    if not isinstance(text, str):
+        raise InvalidRequest(f"feedback: text must be a string, got {type(text).__name__}")
+    if not text.strip():
+        raise InvalidRequest("feedback: text is empty")
+    try:
+        size = len(text.encode("utf-8"))
+    except UnicodeEncodeError:
+        raise InvalidRequest("feedback: text is not valid Unicode (a lone surrogate)") from None
+    if size > MAX_FEEDBACK_BYTES:
+        raise InvalidRequest(
+            f"feedback: text is {size} bytes of UTF-8, at most {MAX_FEEDBACK_BYTES}"
+        )
+    bad = next((c for c in text if ord(c) == 0x7F or (ord(c) < 32 and c not in "\n\r\t")), None)
+    if bad is not None:
+        raise InvalidRequest(f"feedback: text has the control character {bad!r}")
+    return text
 
 
 def check_memory(memory: Memory) -> dict[str, Any]:
@@ -260,6 +321,19 @@ class MemoryStore(Protocol):
         finally ``MemoryDeleted`` if the memory is deleted, which ends the iterator. Ends
         without an event when ``stop`` is set (within a fraction of a second). NotFound (on
         the first ``next``) if the key holds no memory."""
+        ...
+
+    def add_feedback(
+        self, key: MemoryKey, day: int, text: str, *, author: Author = "person"
+    ) -> FeedbackEntry:
+        """Keep ``text`` as feedback on ``day`` (>= 1) of the memory ``key``, which need not
+        exist yet. InvalidRequest for a day < 1, blank text, text over 4 KiB of UTF-8 or
+        with control characters (other than newlines and tabs), or an unknown author."""
+        ...
+
+    def list_feedback(self, key: MemoryKey, day: int | None = None) -> Sequence[FeedbackEntry]:
+        """The feedback entries of ``key`` (of one ``day``, if given), oldest first; empty
+        when there are none (never NotFound). InvalidRequest for a day < 1."""
         ...
 
     def close(self) -> None:

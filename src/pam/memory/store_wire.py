@@ -18,6 +18,7 @@ from pam.memory import wire
 from pam.memory.store import (
     AlreadyExists,
     Author,
+    FeedbackEntry,
     InvalidMemory,
     InvalidRequest,
     MemoryKey,
@@ -104,6 +105,26 @@ def summary_to_pb(s: MemorySummary) -> pb.MemorySummary:
 
 def summary_from_pb(msg: pb.MemorySummary) -> MemorySummary:
     return MemorySummary(key_from_pb(msg.key), msg.kind, info_from_pb(msg.latest))
+
+
+def feedback_to_pb(entry: FeedbackEntry) -> pb.FeedbackEntry:
+    ts = Timestamp()
+    ts.FromDatetime(entry.created_at)
+    return pb.FeedbackEntry(
+        key=key_to_pb(entry.key),
+        day=entry.day,
+        text=entry.text,
+        author=author_to_pb(entry.author),
+        id=entry.id,
+        created_at=ts,
+    )
+
+
+def feedback_from_pb(msg: pb.FeedbackEntry) -> FeedbackEntry:
+    created = msg.created_at.ToDatetime(tzinfo=UTC)
+    return FeedbackEntry(
+        key_from_pb(msg.key), msg.day, msg.text, author_from_pb(msg.author), msg.id, created
+    )
 
 
 # --- errors ---------------------------------------------------------------------------------

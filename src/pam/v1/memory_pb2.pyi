@@ -256,3 +256,45 @@ class WatchEvent(_message.Message):
     version: MemoryVersion
     deleted: MemoryKey
     def __init__(self, version: _Optional[_Union[MemoryVersion, _Mapping]] = ..., deleted: _Optional[_Union[MemoryKey, _Mapping]] = ...) -> None: ...
+
+class FeedbackEntry(_message.Message):
+    __slots__ = ("key", "day", "text", "author", "id", "created_at")
+    KEY_FIELD_NUMBER: _ClassVar[int]
+    DAY_FIELD_NUMBER: _ClassVar[int]
+    TEXT_FIELD_NUMBER: _ClassVar[int]
+    AUTHOR_FIELD_NUMBER: _ClassVar[int]
+    ID_FIELD_NUMBER: _ClassVar[int]
+    CREATED_AT_FIELD_NUMBER: _ClassVar[int]
+    key: MemoryKey
+    day: int
+    text: str
+    author: Author
+    id: int
+    created_at: _timestamp_pb2.Timestamp
+    def __init__(self, key: _Optional[_Union[MemoryKey, _Mapping]] = ..., day: _Optional[int] = ..., text: _Optional[str] = ..., author: _Optional[_Union[Author, str]] = ..., id: _Optional[int] = ..., created_at: _Optional[_Union[datetime.datetime, _timestamp_pb2.Timestamp, _Mapping]] = ...) -> None: ...
+
+class AddFeedbackRequest(_message.Message):
+    __slots__ = ("key", "day", "text", "author")
+    KEY_FIELD_NUMBER: _ClassVar[int]
+    DAY_FIELD_NUMBER: _ClassVar[int]
+    TEXT_FIELD_NUMBER: _ClassVar[int]
+    AUTHOR_FIELD_NUMBER: _ClassVar[int]
+    key: MemoryKey
+    day: int
+    text: str
+    author: Author
+    def __init__(self, key: _Optional[_Union[MemoryKey, _Mapping]] = ..., day: _Optional[int] = ..., text: _Optional[str] = ..., author: _Optional[_Union[Author, str]] = ...) -> None: ...
+
+class ListFeedbackRequest(_message.Message):
+    __slots__ = ("key", "day")
+    KEY_FIELD_NUMBER: _ClassVar[int]
+    DAY_FIELD_NUMBER: _ClassVar[int]
+    key: MemoryKey
+    day: int
+    def __init__(self, key: _Optional[_Union[MemoryKey, _Mapping]] = ..., day: _Optional[int] = ...) -> None: ...
+
+class ListFeedbackResponse(_message.Message):
+    __slots__ = ("entries",)
+    ENTRIES_FIELD_NUMBER: _ClassVar[int]
+    entries: _containers.RepeatedCompositeFieldContainer[FeedbackEntry]
+    def __init__(self, entries: _Optional[_Iterable[_Union[FeedbackEntry, _Mapping]]] = ...) -> None: ...

@@ -81,6 +81,16 @@ class MemoryServiceStub:
                 request_serializer=pam_dot_v1_dot_memory__pb2.WatchRequest.SerializeToString,
                 response_deserializer=pam_dot_v1_dot_memory__pb2.WatchEvent.FromString,
                 _registered_method=True)
+        self.AddFeedback = channel.unary_unary(
+                '/pam.v1.MemoryService/AddFeedback',
+                request_serializer=pam_dot_v1_dot_memory__pb2.AddFeedbackRequest.SerializeToString,
+                response_deserializer=pam_dot_v1_dot_memory__pb2.FeedbackEntry.FromString,
+                _registered_method=True)
+        self.ListFeedback = channel.unary_unary(
+                '/pam.v1.MemoryService/ListFeedback',
+                request_serializer=pam_dot_v1_dot_memory__pb2.ListFeedbackRequest.SerializeToString,
+                response_deserializer=pam_dot_v1_dot_memory__pb2.ListFeedbackResponse.FromString,
+                _registered_method=True)
 
 
 class MemoryServiceServicer:
@@ -142,6 +152,18 @@ class MemoryServiceServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def AddFeedback(self, request, context):
+        """Missing associated documentation comment in .proto file."""
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def ListFeedback(self, request, context):
+        """Missing associated documentation comment in .proto file."""
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_MemoryServiceServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -189,6 +211,16 @@ def add_MemoryServiceServicer_to_server(servicer, server):
                     servicer.Watch,
                     request_deserializer=pam_dot_v1_dot_memory__pb2.WatchRequest.FromString,
                     response_serializer=pam_dot_v1_dot_memory__pb2.WatchEvent.SerializeToString,
+            ),
+            'AddFeedback': grpc.unary_unary_rpc_method_handler(
+                    servicer.AddFeedback,
+                    request_deserializer=pam_dot_v1_dot_memory__pb2.AddFeedbackRequest.FromString,
+                    response_serializer=pam_dot_v1_dot_memory__pb2.FeedbackEntry.SerializeToString,
+            ),
+            'ListFeedback': grpc.unary_unary_rpc_method_handler(
+                    servicer.ListFeedback,
+                    request_deserializer=pam_dot_v1_dot_memory__pb2.ListFeedbackRequest.FromString,
+                    response_serializer=pam_dot_v1_dot_memory__pb2.ListFeedbackResponse.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -436,6 +468,60 @@ class MemoryService:
             '/pam.v1.MemoryService/Watch',
             pam_dot_v1_dot_memory__pb2.WatchRequest.SerializeToString,
             pam_dot_v1_dot_memory__pb2.WatchEvent.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def AddFeedback(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/pam.v1.MemoryService/AddFeedback',
+            pam_dot_v1_dot_memory__pb2.AddFeedbackRequest.SerializeToString,
+            pam_dot_v1_dot_memory__pb2.FeedbackEntry.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def ListFeedback(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/pam.v1.MemoryService/ListFeedback',
+            pam_dot_v1_dot_memory__pb2.ListFeedbackRequest.SerializeToString,
+            pam_dot_v1_dot_memory__pb2.ListFeedbackResponse.FromString,
             options,
             channel_credentials,
             insecure,
