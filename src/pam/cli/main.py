@@ -16,6 +16,7 @@ import sys
 # Areas, in the order --help lists them.
 AREAS = (
     "pam.cli.memory_cmd",
+    "pam.cli.feedback_cmd",
     "pam.cli.serve_cmd",
     "pam.sim.cli",
     "pam.cli.system2_cmd",
