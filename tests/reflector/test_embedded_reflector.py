@@ -17,7 +17,7 @@ from pam.memory import (
     to_dict,
     validate,
 )
-from pam.perception import RobotOutcome
+from pam.perception import DayObservation, RobotOutcome
 from pam.perception.timeline import Timeline
 from pam.reflector.embedded import EmbeddedReflector
 from pam.sim.desk import DeskSim
@@ -227,3 +227,67 @@ def test_every_cue_records_its_words_and_what_changed(day1, fsm_reflector):
         for t in s.next:
             (p,) = t.meta.provenance
             assert p.cue == t.on and p.signature  # the moment the next phase began
+
+
+def _all_tasks_prior(catalog) -> ListMemory:
+    """One rule per catalogue task, each on a cue of its own."""
+    rules = (Rule(f"Person waves {i} times", t.action) for i, t in enumerate(catalog))
+    return ListMemory(rules=tuple(rules))
+
+
+def _quiet_day(catalog, feedback: str) -> DayObservation:
+    """A day on which nothing was perceived: only the feedback can change the memory."""
+    return DayObservation(day=2, catalog=catalog, feedback=feedback)
+
+
+@pytest.mark.parametrize(
+    ("sentence", "removed"),
+    [
+        ("Please don't bring me the milk.", {"T2", "T4"}),  # every task on the object
+        ("Don’t bring me the milk", {"T2", "T4"}),  # a phone's apostrophe, no full stop
+        ("dont touch the cereal box!", {"T1", "T3"}),  # an alias of the cereal
+        ("Never put the bowl away", {"T5"}),
+        ("Stop throwing my wipe out", {"T6"}),
+        ("You no longer need to clear the bowl", {"T5"}),
+        ("Leave the milk alone", {"T2", "T4"}),
+        ("There is no need to bring the cereal", {"T1", "T3"}),
+        ("Do not bring the milk or the cereal", {"T1", "T2", "T3", "T4"}),
+    ],
+)
+def test_feedback_sentence_forms_that_remove_rules(routine, sentence, removed):
+    catalog = routine.catalog
+    result = EmbeddedReflector("list", catalog).reflect(
+        _quiet_day(catalog, sentence), _all_tasks_prior(catalog)
+    )
+    left = {catalog[catalog.index_of(r.action)].id for r in result.memory.rules}
+    assert left == {t.id for t in catalog} - removed
+    assert result.unused_feedback == ()
+    assert all(f"feedback: remove {t} from None" in result.reasoning for t in removed)
+
+
+def test_feedback_that_changes_nothing_is_reported_unused(routine):
+    catalog = routine.catalog
+    prior = ListMemory(rules=_all_tasks_prior(catalog).rules[:5])  # no rule for T6
+    feedback = (
+        "Thanks for the help today! Please bring the milk sooner.\n"
+        "I'm not sure about the radio; stop throwing the wipe away. Never clear the bowl."
+    )
+    result = EmbeddedReflector("list", catalog).reflect(_quiet_day(catalog, feedback), prior)
+    assert result.ok
+    assert result.unused_feedback == (
+        "Thanks for the help today",  # asks the robot to stop nothing
+        "Please bring the milk sooner",  # a wish, not a request to stop
+        "I'm not sure about the radio",  # names no catalogue object
+        "stop throwing the wipe away",  # no rule of the memory moves the wipe
+    )
+    assert (
+        "feedback unused (it names no object of the task catalogue): I'm not sure about the radio"
+        in result.reasoning.splitlines()
+    )
+    tasks = {catalog[catalog.index_of(r.action)].id for r in result.memory.rules}
+    assert tasks == {"T1", "T2", "T3", "T4"}  # only the bowl sentence was used
+
+
+def test_no_feedback_reports_nothing(day1, routine):
+    result = EmbeddedReflector("list", routine.catalog).reflect(day1.observation(), None)
+    assert result.unused_feedback == () and "feedback" not in result.reasoning

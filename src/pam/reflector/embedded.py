@@ -25,7 +25,14 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    it in time, is broadened with the latest valid cue it does not cover yet (the old cues
    stay), or duplicated into the phase where today's cue happened; a rule whose task the
    robot carried out and the person undid is removed; feedback that asks the robot not to
-   handle an object removes the rules that do; nothing is removed because it did not occur.
+   handle an object removes the rules that do (``_apply_feedback``); nothing is removed
+   because it did not occur.
+5. **Feedback**: the text is cut into sentences (at . ! ? ; and line breaks). A sentence
+   that asks the robot to stop doing something (``_STOP``: don't, do not, never, stop, no
+   longer, no need, not, or leave ... alone) and names the object of a catalogue task (by
+   its name or an alias) removes every rule, in every phase, whose task moves that object,
+   whatever the verb or place the sentence says. Every other sentence, and one whose
+   objects no rule moves, changes nothing and is reported in ``Reflection.unused_feedback``.
 
 Nothing here knows a routine, an object or a caption bank: object names come from the
 catalogue and from perception, event classes from ``pam.predictor.cues``.
@@ -63,7 +70,12 @@ BEGIN = frozenset({"start", "open", "take", "sit", "arrive"})
 GO = frozenset({"stand", "leave"})
 MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almost anything)
 UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
-_NEGATION = re.compile(r"\b(don'?t|do not|never|stop|no need|not)\b", re.IGNORECASE)
+# A sentence of feedback that asks the robot to stop doing something (’ as typed on phones).
+_STOP = re.compile(
+    r"\b(don[’']?t|do not|never|stop|no longer|no need|not)\b|\bleave\b.*\balone\b",
+    re.IGNORECASE,
+)
+_SENTENCE_END = re.compile(r"[.!?;\n]+")
 
 
 @dataclass(frozen=True)
@@ -130,7 +142,10 @@ class EmbeddedReflector:
         work = _Day(self, day)
         memory = work.reflect(prior)
         return Reflection(
-            memory, reasoning="\n".join(work.notes), wall_s=time.perf_counter() - start
+            memory,
+            reasoning="\n".join(work.notes),
+            wall_s=time.perf_counter() - start,
+            unused_feedback=tuple(work.unused_feedback),
         )
 
     def task_of(self, name: str, location: str) -> int | None:
@@ -149,6 +164,7 @@ class _Day:
         self.kind = owner.kind
         self.catalog = owner.catalog
         self.notes: list[str] = []  # what the reflection did and why (its reasoning trace)
+        self.unused_feedback: list[str] = []  # sentences of feedback that changed nothing
         self.vocab = Vocabulary(owner.catalog, [o for e in day.events for o in e.objects])
         self.profiles = {id(e): profile_event(e, self.vocab) for e in day.events}
         self.events = sorted(
@@ -435,18 +451,33 @@ class _Day:
                     self.notes.append(f"remove {task.id} from {ph}: the person undid it")
 
     def _apply_feedback(self, rules) -> None:
-        for sentence in re.split(r"[.!?;\n]+", self.day.feedback or ""):
-            if not _NEGATION.search(sentence):
+        """Remove the rules of the tasks a sentence asks the robot to stop (see the module
+        docstring, step 5); note the sentences that changed nothing as unused."""
+        for sentence in (s.strip() for s in _SENTENCE_END.split(self.day.feedback or "")):
+            if not sentence:
                 continue
             named = set(self.vocab.objects_in(sentence))
-            for i, task in enumerate(self.catalog):
-                if task.object not in named:
-                    continue
+            tasks = [i for i, task in enumerate(self.catalog) if task.object in named]
+            if not _STOP.search(sentence):
+                self._unused(sentence, "it asks the robot to stop nothing")
+                continue
+            if not tasks:
+                self._unused(sentence, "it names no object of the task catalogue")
+                continue
+            removed = False
+            for i in tasks:
                 for ph in rules:
                     kept = [r for r in rules[ph] if self.catalog.index_of(r.action) != i]
                     if len(kept) < len(rules[ph]):
-                        self.notes.append(f"feedback: remove {task.id} from {ph}")
+                        self.notes.append(f"feedback: remove {self.catalog[i].id} from {ph}")
+                        removed = True
                     rules[ph] = kept
+            if not removed:
+                self._unused(sentence, "no rule in the memory moves what it names")
+
+    def _unused(self, sentence: str, why: str) -> None:
+        self.unused_feedback.append(sentence)
+        self.notes.append(f"feedback unused ({why}): {sentence}")
 
     def _rules_by_phase(self, prior: Memory | None, phases) -> dict[str | None, list[Rule]]:
         out: dict[str | None, list[Rule]] = {}

@@ -36,6 +36,9 @@ class Reflection:
     completion_tokens: int = 0
     wall_s: float = 0.0
     repaired: bool = False  # the first answer was invalid and the repair was accepted
+    # Sentences of the day's feedback that changed nothing (the embedded backend says which;
+    # a VLM reads the feedback as a whole and reports none).
+    unused_feedback: tuple[str, ...] = ()
     raw: str = field(default="", compare=False)  # the last answer's text
 
     @property
