@@ -4,7 +4,9 @@ It listens for the camera's finished recordings (``camera/day_recorded``; or rob
 ``DayEnd`` with ``--days-from robot_sim``), collects the day's dispatched decisions from the
 predictor's stream, and then runs the same reflector the evaluation uses on what was
 perceived that day (``Day.observation``: the recording's events, scene states and frames,
-and the robot's own dispatches; never a ground truth). The new memory is written as a new version with
+and the robot's own dispatches; never a ground truth) and what the person said about the
+day: the feedback entries the memory service keeps for that day (``pam feedback``), after
+the ``DayEnd``'s own feedback text, if any. The new memory is written as a new version with
 optimistic concurrency (a person's edit in between is not overwritten: the reflection is
 redone on top of it). A day whose reflection could not be written (the memory service
 down) stays queued and is retried, so no day is lost.
@@ -23,7 +25,7 @@ from pam.bus.service_keys import CAMERA_DAY_RECORDED
 from pam.bus.session import open_session, subscribe
 from pam.day import DayFormatError, load_day
 from pam.memory import diff
-from pam.memory.store import MemoryKey, NotFound, StoreError, VersionConflict
+from pam.memory.store import MemoryKey, MemoryStore, NotFound, StoreError, VersionConflict
 from pam.perception import RobotOutcome
 from pam.sim.routine import load_routine
 from pam.v1 import decision_pb2
@@ -82,9 +84,10 @@ class ReflectorService:
             for t, k in sorted(decisions)
             if 0 <= k < len(self.catalog)
         )
-        material = day.observation(feedback=end.feedback, robot=robot or None)
         store = RemoteMemoryStore(c.memory_addr, token=c.memory_token, timeout=10.0)
         try:
+            feedback = self._feedback(store, key, end)
+            material = day.observation(feedback=feedback, robot=robot or None)
             for _ in range(3):  # a concurrent write by a person: reflect again on top of it
                 try:
                     current = store.get(key)
@@ -117,6 +120,8 @@ class ReflectorService:
                     diff(prior, result.memory).format(f"memory after day {end.time.day}"),
                     flush=True,
                 )
+                for sentence in result.unused_feedback:
+                    log.warning("day %d: feedback unused: %s", end.time.day, sentence)
                 self.reflected += 1
                 return True
             return False
@@ -127,6 +132,16 @@ class ReflectorService:
             return False
         finally:
             store.close()
+
+    def _feedback(self, store: MemoryStore, key: MemoryKey, end: decision_pb2.DayEnd) -> str:
+        """The day's feedback for the reflector: the DayEnd's text, then the entries kept for
+        that day, one per line (so sentences of two entries never run together)."""
+        entries = store.list_feedback(key, end.time.day)
+        if entries:
+            used = ", ".join(f"{e.id} ({e.author})" for e in entries)
+            print(f"day {end.time.day}: reflecting with feedback entries {used}", flush=True)
+        texts = [end.feedback] if end.feedback.strip() else []
+        return "\n".join(texts + [e.text for e in entries])
 
     def _days_key(self) -> str:
         if self.config.days_from == "camera":
