@@ -115,3 +115,16 @@ def test_an_unreachable_memory_service_keeps_the_day_for_a_retry(days: Path) -> 
     service = ReflectorService(config, threading.Event())
     assert service.reflect_day(_end(days, 1)) is False
     assert service.reflected == 0
+
+
+def test_a_day_end_without_a_day_number_is_reflected_without_entries(
+    days: Path, tmp_path: Path, caplog
+) -> None:
+    with ServiceProcess(tmp_path / "memory.db") as proc:
+        config = ReflectorServiceConfig(memory_addr=proc.address, days_from="robot_sim")
+        with RemoteMemoryStore(proc.address, timeout=5) as store:
+            store.add_feedback(MemoryKey("demo", "fsm"), 1, "Leave the wet wipe alone.")
+            end = decision_pb2.DayEnd(recording_dir=str(days / "day_01"))  # time.day 0
+            assert ReflectorService(config, threading.Event()).reflect_day(end)
+            assert store.get(MemoryKey("demo", "fsm")).version == 1  # not stuck retrying
+    assert "day 0 is not a day number; no feedback entries read" in caplog.text

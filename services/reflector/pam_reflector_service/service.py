@@ -136,6 +136,9 @@ class ReflectorService:
     def _feedback(self, store: MemoryStore, key: MemoryKey, end: decision_pb2.DayEnd) -> str:
         """The day's feedback for the reflector: the DayEnd's text, then the entries kept for
         that day, one per line (so sentences of two entries never run together)."""
+        if end.time.day < 1:  # days are 1-based; asking would be refused, and retried forever
+            log.warning("day %d is not a day number; no feedback entries read", end.time.day)
+            return end.feedback
         entries = store.list_feedback(key, end.time.day)
         if entries:
             used = ", ".join(f"{e.id} ({e.author})" for e in entries)
