@@ -25,6 +25,7 @@ from pam.opengl import choose_platform
 # Areas, in the order --help lists them.
 AREAS = (
     "pam.cli.memory_cmd",
+    "pam.cli.feedback_cmd",
     "pam.cli.serve_cmd",
     "pam.sim.cli",
     "pam.cli.system2_cmd",
