@@ -321,7 +321,7 @@ ROUTINE_FILES: dict[str, tuple[Callable[[Path], str], tuple[str, ...]]] = {
         lambda t: (t / "routine.yaml").mkdir() or str(t / "routine.yaml"),
         ("routine.yaml:", "is a directory"),
     ),
-    "unknown-name": (lambda t: "scenario_c", ("scenario_c", "did you mean 'scenario_")),
+    "unknown-name": (lambda t: "scenario_z", ("scenario_c", "did you mean 'scenario_")),
 }
 
 

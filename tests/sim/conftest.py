@@ -25,6 +25,11 @@ def routine_b() -> Routine:
     return load_routine("scenario_b")
 
 
+@pytest.fixture(scope="session")
+def routine_c() -> Routine:
+    return load_routine("scenario_c")
+
+
 @pytest.fixture
 def raw_a() -> dict[str, Any]:
     """Scenario A as a mutable document."""

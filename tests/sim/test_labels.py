@@ -6,7 +6,7 @@ import pytest
 
 from pam.sim.annotation import NO_ACT, label_counts
 from pam.sim.desk import DayResult, DeskSim
-from pam.sim.routine import PERSON_KIND_FOR_PLACE, Routine, load_routine
+from pam.sim.routine import PERSON_KIND_FOR_PLACE, Routine, RoutineError, load_routine
 
 
 def _day(routine: Routine, variant: str, seed: int = 0) -> tuple[DeskSim, DayResult]:
@@ -16,8 +16,9 @@ def _day(routine: Routine, variant: str, seed: int = 0) -> tuple[DeskSim, DayRes
 
 @pytest.mark.parametrize(
     ("name", "variant"),
-    [(n, v) for n in ("routine_a", "routine_b") for v in ("day1", "day3", "day5")]
-    + [("routine_a", "pill_before_eating"), ("routine_b", "water_first")],
+    [(n, v) for n in ("routine_a", "routine_b", "routine_c") for v in ("day1", "day3", "day5")]
+    + [("routine_a", "pill_before_eating"), ("routine_b", "water_first")]
+    + [("routine_c", "juice_first")],
 )
 def test_labels_agree_with_action_log_and_states(name: str, variant: str, request) -> None:
     routine: Routine = request.getfixturevalue(name)
@@ -94,6 +95,27 @@ def test_scenario_b_has_every_task_every_day(routine_b: Routine) -> None:
         counts = label_counts(res.labels, routine_b.catalog)
         assert all(counts[t.id] > 0 for t in routine_b.catalog), counts
         assert 0.4 <= counts[NO_ACT] / res.n_frames <= 0.8
+
+
+def test_scenario_c_asks_for_other_help_the_second_time(routine_c: Routine) -> None:
+    """The same action, twice a day, opens a different task each time (``occurrence``)."""
+    for d in range(1, 6):
+        _, res = _day(routine_c, routine_c.day_variant(d), seed=d)
+        counts = label_counts(res.labels, routine_c.catalog)
+        assert all(counts[t.id] > 0 for t in routine_c.catalog), counts
+        opens = [a.t_end for a in res.actions if a.kind == "open" and "notebook" in a.objects]
+        closes = [a.t_end for a in res.actions if a.kind == "close" and "notebook" in a.objects]
+        assert len(opens) == len(closes) == 2
+        start = {o.task_id: o.appropriate_from for o in res.occurrences}
+        assert (start["T1"], start["T4"]) == (opens[0], opens[1])
+        assert (start["T2"], start["T6"]) == (closes[0], closes[1])
+
+
+def test_occurrence_and_once_together_are_refused(tmp_path, raw_a, write_routine) -> None:
+    raw_a["annotations"]["T1"]["once"] = True
+    raw_a["annotations"]["T1"]["occurrence"] = 2
+    with pytest.raises(RoutineError, match=r"annotations\.T1\.occurrence"):
+        load_routine(write_routine(tmp_path, raw_a))
 
 
 def test_routine_change_moves_the_cereal_window_after_the_pill(routine_a: Routine) -> None:

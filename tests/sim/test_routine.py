@@ -14,8 +14,8 @@ from pam.sim.routine import RoutineError, load_routine, parse_routine, shipped_r
 
 
 def test_shipped_routines_load_with_five_days_and_a_routine_change() -> None:
-    assert {"scenario_a", "scenario_b"} <= set(shipped_routines())
-    for name in ("scenario_a", "scenario_b"):
+    assert {"scenario_a", "scenario_b", "scenario_c"} <= set(shipped_routines())
+    for name in ("scenario_a", "scenario_b", "scenario_c"):
         r = load_routine(name)
         assert len(r.days) == 5
         assert any(v.routine_change for v in r.variants.values())

@@ -97,6 +97,8 @@ def occurrences(
         busy_until = -1.0
         if rule.once:
             opens = opens[:1]
+        elif rule.occurrence is not None:
+            opens = opens[rule.occurrence - 1 : rule.occurrence]
         for t_open in opens:
             if t_open < busy_until:
                 continue

@@ -147,6 +147,7 @@ class AnnotationRule:
     start: EventMatch
     until: EventMatch | None = None
     once: bool = False  # only the first 'from' event of the day opens a window
+    occurrence: int | None = None  # only the Nth 'from' event of the day (1-based) opens one
 
 
 @dataclass(frozen=True)

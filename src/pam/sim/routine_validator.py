@@ -224,8 +224,17 @@ class RoutineValidator:
             if "until" in raw
             else None
         )
+        occurrence = raw.get("occurrence")
+        if raw.get("once") and occurrence not in (None, 1):
+            self.fail(f"{path}.occurrence", "once: true means occurrence 1; give one of them")
         return AnnotationRule(
-            key, obj, LOCATION_PLACE[task.location], start, until, bool(raw.get("once"))
+            key,
+            obj,
+            LOCATION_PLACE[task.location],
+            start,
+            until,
+            bool(raw.get("once")),
+            occurrence,
         )
 
     def _variant(
