@@ -229,6 +229,14 @@ def test_findings_hold_for_a_rising_fsm_and_flat_baseline() -> None:
     assert f["fsm_improves"].scenario == "scenario_a"
 
 
+def test_fsm_leads_only_when_strictly_ahead() -> None:
+    records = _main_records(fsm_rising=True)
+    tied = [{**r, "condition": "list", "label": "List"} for r in records if r["condition"] == "fsm"]
+    f = _by_name(check_findings(metrics_document(records + tied, {})["aggregates"]))
+    assert f["fsm_leads_f1"].holds is False
+    assert "a tie does not hold" in f["fsm_leads_f1"].detail
+
+
 def test_findings_fail_for_a_falling_fsm_and_noisy_baseline() -> None:
     records = _main_records(fsm_rising=False)
     for r in records:  # the baseline fires a lot and climbs: neither near zero nor flat

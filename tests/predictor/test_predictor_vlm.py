@@ -210,6 +210,8 @@ def test_prompts_join_wrapped_bullets_but_keep_the_memory_block(catalog, fsm_mem
     text = system_prompt(fsm_memory, catalog)
     assert render(fsm_memory) in text  # the memory's own indented lines are untouched
     assert "\n  " not in text.split("## Memory")[0]
+    # The frames are the window's: WINDOW_STRIDE_S apart (t-8, -6, -4, -2, 0), not 1 s.
+    assert "frames taken 2 s apart" in text and "once per second" not in text
 
 
 def test_answer_in_the_reasoning_field_is_read(stub, catalog, window):

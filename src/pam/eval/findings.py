@@ -186,12 +186,12 @@ def _main_findings(
     means = {c: _mean(_by_day(rows, "f1").values()) for c, rows in by.items()}
     means = {c: m for c, m in means.items() if m is not None}
     if "fsm" in means and len(means) >= 2:
-        best = max(means, key=lambda c: means[c])
         ranked = ", ".join(f"{c} {_f(m)}" for c, m in sorted(means.items(), key=lambda kv: -kv[1]))
+        others = max(m for c, m in means.items() if c != "fsm")
         add(
             "fsm_leads_f1",
-            best == "fsm" or means["fsm"] >= means[best],
-            f"mean F1 over days: {ranked} (holds: fsm highest)",
+            means["fsm"] > others,
+            f"mean F1 over days: {ranked} (holds: fsm strictly highest; a tie does not hold)",
         )
     else:
         add("fsm_leads_f1", None, "needs fsm and at least one other condition")

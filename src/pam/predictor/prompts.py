@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory
 from pam.memory.render import render
-from pam.perception import WINDOW_SIZE, Observation
+from pam.perception import WINDOW_SIZE, WINDOW_STRIDE_S, Observation
 from pam.vlm.images import data_url
 
 Variant = Literal["none", "list", "fsm"]
@@ -54,7 +54,7 @@ _GOALS = """# What helping means here
 - Any other pick-and-place step that what you see actually justifies."""
 
 _INPUTS = """## Inputs
-- Up to {window} camera frames sampled once per second, oldest first, and the clock time
+- Up to {window} camera frames taken {stride} s apart, oldest first, and the clock time
   at which the last one was taken. Every frame shows two back-facing cameras side by side: left_back
   on the left half, right_back on the right half."""
 
@@ -168,7 +168,7 @@ def system_prompt(
         "",
         _GOALS,
         "",
-        _INPUTS.format(window=window),
+        _INPUTS.format(window=window, stride=WINDOW_STRIDE_S),
     ]
     if variant != "none":
         parts[-1] += _MEMORY_INPUT
