@@ -24,10 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Run days 1..N in order for every condition and seed: predictions per tick, "
         "the memory persisting across days and rewritten by the reflector each night. Writes "
         "DIR/metrics.json (schema pam.metrics/v1), DIR/report.md and DIR/*.png. An interrupted "
-        "run resumes where it stopped (same --out). Generated days are rendered when a condition "
-        "needs frames (event_driven, the vlm backend). " + HEADLESS_HELP,
+        "run resumes where it stopped (same --out). Open loop (the default), the days are "
+        "generated once with nobody helping and every condition replays them; --closed-loop "
+        "also lets each condition's robot act in days of its own. Generated days are rendered "
+        "when a condition needs frames (event_driven, the vlm backend). " + HEADLESS_HELP,
         epilog="example: pam eval --routine scenario_a --days 5 --seeds 3 --out runs/a\n"
         "         pam eval --routine scenario_b --transfer-from scenario_a --out runs/a2b\n"
+        "         pam eval --routine scenario_a --days 5 --seeds 1 --closed-loop --out runs/closed\n"
         "         pam eval --routine scenario_a --change-on 3 --variant pill_before_eating --out runs/change\n"
         "         pam eval --days-dir my_days/ --conditions zero_shot,fsm --vlm-url http://gpu:8000/v1 --out runs/real",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -60,6 +63,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--variant",
         help="the routine-change variant for --change-on (one of the routine's variants, "
         "e.g. pill_before_eating)",
+    )
+    p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="also live the main experiment closed loop, as experiment 'closed:main': each "
+        "condition's days are simulated tick by tick, every decision is carried out by the "
+        "simulated arm (one task at a time; refusals and failures recorded) and the person "
+        "reacts, so each condition gets its own days, scored on their own labels (help "
+        "done by the robot closes the task) and reflected on with the robot's real outcomes; "
+        "days under DIR/days/<routine>/closed/ (generated days only)",
     )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
@@ -207,6 +220,11 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
 
     change = _change(args, routine)
+    if args.closed_loop and routine is None:
+        raise CliError(
+            "--closed-loop needs --routine: closed-loop days are simulated as the robot acts, "
+            "recorded days (--days-dir) cannot react to it"
+        )
     if routine is None and len(variants) > 1:
         raise CliError("several caption banks, or --compare-caption-only, need --routine")
     recorded = None
@@ -252,6 +270,7 @@ def run(args: argparse.Namespace) -> int:
         recorded=recorded,
         memory_addr=args.memory_addr,
         vlm=vlm,
+        closed_loop=args.closed_loop,
     )
     jobs = args.jobs if args.jobs is not None else default_jobs(plan)
     out.mkdir(parents=True, exist_ok=True)  # inputs all checked: the first write
@@ -355,6 +374,7 @@ def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> in
         "transfer_from": args.transfer_from,
         "change_on": args.change_on,
         "change_variant": args.variant,
+        "closed_loop": args.closed_loop,
         "backend": backend,
         "vlm_model": args.vlm_model if backend == "vlm" else None,
         "noise": variants[0][1].noise.to_json(),

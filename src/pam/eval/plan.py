@@ -6,7 +6,9 @@ the run goes in three phases, each a set of independent jobs:
 
 1. every generated day that is not already on disk (a day ~ one simulated morning);
 2. every chain of the main experiment, the other perception variants, the routine
-   change and the transfer's source;
+   change, the transfer's source and, with ``--closed-loop``, the main experiment's
+   chains lived closed loop (each lives its own days as it goes, so phase 1 has none of
+   them but their training day, which is the main experiment's);
 3. the transfer's chains, which start from the source chain's last memory.
 
 ``--jobs N`` runs each phase's jobs on N worker processes (spawned, one embedding model
@@ -35,6 +37,8 @@ from pam.eval.datasets import DayChain, DaySpec, chain_specs, ensure_day
 # the evolving memories that should adapt, the frozen one that should not, and zero-shot
 # for reference.
 CHANGE_CONDITIONS = ("zero_shot", "list", "fsm", "fsm_frozen")
+# The experiment of the main experiment's chains lived closed loop (``--closed-loop``).
+CLOSED_MAIN = "closed:main"
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,7 @@ class EvalPlan:
     recorded: DayChain | None = None
     memory_addr: str | None = None
     vlm: dict[str, str] = field(default_factory=dict)  # base_url, model, api_key
+    closed_loop: bool = False  # also live the main experiment's days closed loop
 
     # -- the chains ----------------------------------------------------------------------
 
@@ -96,6 +101,13 @@ class EvalPlan:
         training, days = chain_specs(routine, self.days, key.seed, root, names)
         return routine, perception, training, days
 
+    def closed_root(self, routine, perception, condition: str, seed: int) -> Path:
+        """Where a condition's closed-loop days of one seed live (day_NN under it)."""
+        from pam.eval.cli import variant_slug
+
+        slug = variant_slug(perception)
+        return self.out / "days" / routine.name / "closed" / slug / condition / f"seed_{seed}"
+
     def frames_for(self, cond: Condition) -> bool:
         return self.backend == "vlm" or (self.needs_frames and cond.predictor == "event_driven")
 
@@ -105,6 +117,10 @@ class EvalPlan:
         jobs = [
             ChainJob(exp, name, ChainKey(seed, exp)) for exp, _ in self.variants for name in names
         ]
+        if self.closed_loop:
+            jobs += [
+                ChainJob(CLOSED_MAIN, name, ChainKey(seed, "main"), closed=True) for name in names
+            ]
         if self.change is not None:
             jobs += [
                 ChainJob(self.change.experiment, n, ChainKey(seed, "main", change=True))
@@ -143,6 +159,7 @@ class ChainJob:
     condition: str
     days: ChainKey
     start: Any = None  # transfer: the source chain's last Memory
+    closed: bool = False  # lives its own days closed loop (the training day is the key's)
 
 
 # -- what a worker does ------------------------------------------------------------------
@@ -236,10 +253,22 @@ def run_job(plan: EvalPlan, job: ChainJob, progress: Callable[[int], None]) -> A
         cond = by_name[job.condition]
     else:
         cond = MAIN[job.condition]
+    frames = plan.frames_for(cond)
+    if job.closed:
+        from pam.eval.closed_loop import ClosedDays, closed_specs
+
+        routine, perception, training_spec, specs = plan.specs(job.days)
+        training = ensure_day(routine, training_spec, perception=perception, render=plan.render)
+        root = plan.closed_root(routine, perception, cond.name, job.days.seed)
+        days = ClosedDays(
+            routine,
+            closed_specs(root, specs),
+            perception=perception,
+            render=plan.render if frames else None,
+        )
+        return ev.run_chain(cond, job.days.seed, training, days, frames=frames).final_memory
     chain = _chain(plan, job.days)
-    result = ev.run_chain(
-        cond, job.days.seed, chain.training, chain.days, frames=plan.frames_for(cond)
-    )
+    result = ev.run_chain(cond, job.days.seed, chain.training, chain.days, frames=frames)
     return result.final_memory
 
 

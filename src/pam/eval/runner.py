@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from pam import datafile
 from pam.datafile import DataFileError
@@ -48,6 +48,7 @@ class DayRun:
     errors: int
     wall_s: float
     calls: int
+    closed: bool = False  # lived closed loop: the robot acted, its outcomes are in the day
 
     def dispatches(self, day: Day) -> tuple[RobotOutcome, ...]:
         """What the robot would have dispatched (the day is replayed: nothing moved)."""
@@ -70,6 +71,48 @@ def replay_day(predictor: TaskPredictor, day: Day, *, frames: bool = False) -> D
         wall_s=time.perf_counter() - start,
         calls=len(decisions),
     )
+
+
+class DaySource(Protocol):
+    """Days 1..N of a chain, as a condition's predictor lives them."""
+
+    @property
+    def scenario(self) -> str: ...
+
+    @property
+    def catalog(self) -> TaskCatalog: ...
+
+    def __len__(self) -> int: ...
+
+    def play(self, d: int, predictor: TaskPredictor, *, frames: bool = False) -> tuple[Day, DayRun]:
+        """Day ``d`` (1-based) with ``predictor`` deciding: the day to score, and the run.
+
+        Called once per day, in order, after the memory for day ``d`` is known."""
+        ...
+
+
+class ReplayedDays:
+    """Open loop: days recorded or generated once, replayed the same for every condition."""
+
+    def __init__(self, days: Sequence[Day]) -> None:
+        if not days:
+            raise ValueError("a chain needs at least one day")
+        self.days = tuple(days)
+
+    @property
+    def scenario(self) -> str:
+        return self.days[0].meta.get("routine", "days")
+
+    @property
+    def catalog(self) -> TaskCatalog:
+        return self.days[0].catalog
+
+    def __len__(self) -> int:
+        return len(self.days)
+
+    def play(self, d: int, predictor: TaskPredictor, *, frames: bool = False) -> tuple[Day, DayRun]:
+        day = self.days[d - 1]
+        return day, replay_day(predictor, day, frames=frames)
 
 
 def score(day: Day, run: DayRun) -> dict[str, Any]:
@@ -220,12 +263,15 @@ class Evaluation:
         cond: Condition,
         seed: int,
         training: Day | None,
-        days: Sequence[Day],
+        days: Sequence[Day] | DaySource,
         *,
         frames: bool = False,
     ) -> ChainResult:
-        scenario = days[0].meta.get("routine", "days")
-        catalog = days[0].catalog
+        """Days 1..N of ``cond`` and ``seed``: a sequence of days is replayed (open loop);
+        a ``DaySource`` such as ``ClosedDays`` lives each day with the predictor."""
+        source = days if hasattr(days, "play") else ReplayedDays(days)
+        scenario = source.scenario
+        catalog = source.catalog
         key = self._key(cond, seed, scenario)
         result = ChainResult()
         reflector = self.make_reflector(cond.memory_kind, catalog) if cond.memory_kind else None
@@ -241,7 +287,7 @@ class Evaluation:
             if memory is not None:
                 self._save(key, memory, 1)
         previous = None
-        for d, day in enumerate(days, start=1):
+        for d in range(1, len(source) + 1):
             rec_key = (self.experiment, cond.name, seed, d)
             if d > 1:
                 found, stored = self._memory_for(key, d)
@@ -253,9 +299,10 @@ class Evaluation:
                 self.progress(1)
                 continue
             predictor = self.make_predictor(cond, catalog, memory)
-            run = replay_day(predictor, day, frames=frames)
+            day, run = source.play(d, predictor, frames=frames)
             rec = {
                 "experiment": self.experiment,
+                "loop": "closed" if run.closed else "open",
                 "scenario": scenario,
                 "condition": cond.name,
                 "label": cond.label,
@@ -273,7 +320,11 @@ class Evaluation:
             }
             reflect_s = 0.0
             if reflector is not None and cond.evolving:
-                seen = day.observation(robot=run.dispatches(day), replayed=True)
+                seen = (
+                    day.observation()  # the robot's real outcomes are in the day
+                    if run.closed
+                    else day.observation(robot=run.dispatches(day), replayed=True)
+                )
                 t0 = time.perf_counter()
                 r = reflector.reflect(seen, memory)
                 reflect_s = time.perf_counter() - t0
@@ -289,7 +340,7 @@ class Evaluation:
             result.records.append(rec)
             previous = memory
             self.progress(1)
-        found, last = self._memory_for(key, len(days) + 1)
+        found, last = self._memory_for(key, len(source) + 1)
         result.final_memory = last if found else memory
         return result
 

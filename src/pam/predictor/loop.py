@@ -21,7 +21,7 @@ from pam.memory.catalog import NO_ACT, TaskCatalog
 from pam.perception import RobotOutcome
 from pam.predictor.prediction import TaskPredictor
 from pam.predictor.safety import SafetyFilter
-from pam.predictor.step import decide
+from pam.predictor.step import Decision, decide
 from pam.predictor.window import TickInputs
 
 
@@ -74,6 +74,12 @@ class PredictorLoop:
         self._now = 0.0
         self.dispatch_failures = 0
         self.consecutive_errors = 0
+        self.last_decision: Decision | None = None  # the latest tick's, for the evaluation
+
+    @property
+    def running_task(self) -> int | None:
+        """The catalogue index of the task System 1 is carrying out, or None."""
+        return self._running
 
     def task_finished(self, task_id: str, phase: str = "succeeded", reason: str = "") -> None:
         """Call when the executor reports a terminal status (from its watch stream); the
@@ -92,6 +98,7 @@ class PredictorLoop:
         decision = decide(
             self.predictor, self.safety, self.inputs.window(t), running_task=self._running
         )
+        self.last_decision = decision
         p = decision.prediction
         self.consecutive_errors = self.consecutive_errors + 1 if p.error else 0
         index = decision.chosen if decision.dispatch else p.task_index

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import io
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from pam.day import DayWriter, perceived_meta, write_perceived, write_truth
 from pam.day.format import FRAME_PATTERN, VIEWS
 from pam.day.writer import sha256_text
+from pam.perception import RobotOutcome
 from pam.sim.annotation import label_counts
 from pam.sim.desk import DayResult, DeskSim
 from pam.sim.perception import Perception
@@ -51,7 +52,7 @@ class DaySummary:
     occurrences: int
 
 
-class _FrameWriter:
+class FrameWriter:
     """Renders the scene at each frame tick and writes the three JPEG views."""
 
     def __init__(self, routine: Routine, folder: Path, render: RenderConfig) -> None:
@@ -90,8 +91,11 @@ def write_logs(
     result: DayResult,
     seed: int,
     render: RenderConfig | None = None,
+    robot: Sequence[RobotOutcome] = (),
 ) -> dict:
     """Write a finished day's perceived part and its truth into ``folder``; returns meta.json.
+
+    ``robot`` are the robot's own dispatches and outcomes (robot.jsonl) of a closed-loop day.
 
     ``generate_day`` uses it for days the person lives alone; a closed-loop run (a robot
     acting through ``sim.pick_place``) uses it to save its day in the same format.
@@ -107,7 +111,7 @@ def write_logs(
         perception=sim.perception.to_json(),
         tick_hz=routine.tick_hz,
     )
-    write_perceived(folder, meta, result.events, sim.perceived_states)
+    write_perceived(folder, meta, result.events, sim.perceived_states, robot)
     variant = routine.variants[result.plan.variant]
     write_truth(
         folder,
@@ -143,7 +147,7 @@ def generate_day(
 ) -> DaySummary:
     """Simulate one day (no robot) and write its folder ``out/day_NN``."""
     sim = DeskSim(routine, variant, seed, day=day, perception=perception)
-    writer: _FrameWriter | None = None
+    writer: FrameWriter | None = None
 
     def frame(s: DeskSim) -> None:
         if writer is not None:
@@ -156,7 +160,7 @@ def generate_day(
     with days as tmp:
         try:
             if render is not None:
-                writer = _FrameWriter(routine, tmp, render)
+                writer = FrameWriter(routine, tmp, render)
             result = sim.run()
         finally:
             if writer is not None:
