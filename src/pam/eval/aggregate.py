@@ -2,8 +2,10 @@
 
 Schema ``pam.metrics/v1`` (stable: fields may be added, never renamed):
 
-- ``records``: one per experiment x condition x day x seed with ``experiment`` ("main" or
-  "transfer:<src>-><dst>"), ``scenario``, ``condition``, ``label``, ``day`` (1-based),
+- ``records``: one per experiment x condition x day x seed with ``experiment`` ("main",
+  "closed:main" for the main experiment lived closed loop, "transfer:<src>-><dst>", ...),
+  ``loop`` ("open": the day was replayed, "closed": the robot acted in it; records
+  written before the field existed are open loop), ``scenario``, ``condition``, ``label``, ``day`` (1-based),
   ``seed``, ``precision``, ``recall``, ``f1`` (macro over the scenario's tasks),
   ``no_act_precision``, ``no_act_recall``, ``no_act_f1``, ``accuracy``,
   ``first_fire_delay_s`` (mean over the day's task occurrences; null if none), ``fires``

@@ -1,7 +1,7 @@
 """report.md and the PNG figures from a metrics.json document (``pam.metrics/v1``).
 
 ``write_report(metrics, out_dir)`` writes ``out_dir/report.md`` with: the run's config;
-whether each of the paper's findings holds (``pam.eval.findings``) with its numbers;
+open against closed loop per condition when both ran; whether each of the paper's findings holds (``pam.eval.findings``) with its numbers;
 then per experiment and scenario a per-day table of every condition (P/R/F1 on T1-T6,
 NO_ACT P/R/F1, first-fire delay, model calls, wall time, memory rules, as mean +- std
 over seeds), a per-task table for the last day, the memory's evolution per day as text
@@ -291,6 +291,46 @@ def _perception_md(aggregates: Sequence[dict[str, Any]], config: dict) -> list[s
     return out
 
 
+# --- open and closed loop ------------------------------------------------------------
+
+
+def _loop_md(aggregates: Sequence[dict[str, Any]]) -> list[str]:
+    """Open against closed loop, per condition (when the run has both)."""
+    from pam.eval.plan import CLOSED_MAIN
+
+    exps = {a["experiment"] for a in aggregates}
+    if not {"main", CLOSED_MAIN} <= exps:
+        return []
+    conds = sorted({a["condition"] for a in aggregates if a["experiment"] == CLOSED_MAIN})
+    last = max(a["day"] for a in aggregates if a["experiment"] == CLOSED_MAIN)
+
+    def cell(v: float | None) -> str:
+        return "n/a" if v is None else f"{v:.3f}"
+
+    out = [
+        "## Open and closed loop",
+        "",
+        "Open loop (`main`): the days were generated once with nobody helping and every "
+        "condition replayed them. Closed loop (`closed:main`): each condition lived its own "
+        "days, its decisions carried out by the simulated arm and the person reacting, and "
+        "was scored on the labels of those days (a task the robot did stops being due when "
+        "the object arrives) and reflected on with the robot's real outcomes. F1 macro over "
+        "the tasks, mean over seeds.",
+        "",
+        f"| condition | mean F1 open | mean F1 closed | day-{last} F1 open | "
+        f"day-{last} F1 closed |",
+        "|---|---|---|---|---|",
+    ]
+    for c in conds:
+        out.append(
+            f"| {c} | {cell(mean_f1(aggregates, 'main', c))} | "
+            f"{cell(mean_f1(aggregates, CLOSED_MAIN, c))} | "
+            f"{cell(_day_f1(aggregates, 'main', c, last))} | "
+            f"{cell(_day_f1(aggregates, CLOSED_MAIN, c, last))} |"
+        )
+    return [*out, ""]
+
+
 # --- the report ----------------------------------------------------------------------
 
 
@@ -321,6 +361,7 @@ def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
     config = metrics.get("config") or {}
     md += ["```json", json.dumps(config, indent=2, sort_keys=True, default=str), "```", ""]
     md += _perception_md(aggregates, config)
+    md += _loop_md(aggregates)
     md += _findings_md(findings)
 
     transfer_done = False
