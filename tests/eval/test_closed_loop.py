@@ -11,6 +11,7 @@ from pam.eval.closed_loop import ClosedDays, closed_specs, live_day
 from pam.eval.conditions import MAIN
 from pam.eval.datasets import EVAL_PERCEPTION, chain_specs, ensure_day
 from pam.eval.plan import CLOSED_MAIN, EvalPlan, _day_keys
+from pam.eval.report import loop_comparison
 from pam.eval.runner import Evaluation, default_predictor
 from pam.memory.sqlite_store import SqliteMemoryStore
 from pam.predictor.matcher import Embedder
@@ -55,28 +56,31 @@ def closed_eval(out: Path, embedder, seen: list | None = None) -> Evaluation:
 
 @pytest.fixture(scope="module")
 def closed(tmp_path_factory, embedder):
-    """The FSM condition, 2 days of seed 0, lived closed loop."""
+    """zero_shot and fsm, 2 days of seed 0, lived closed loop."""
     tmp = tmp_path_factory.mktemp("closed")
     training, specs = chain_specs(ROUTINE, 2, 0, tmp / "open")
     training_day = ensure_day(ROUTINE, training, perception=EVAL_PERCEPTION)
     seen: list = []
-    days = ClosedDays(ROUTINE, closed_specs(tmp / "fsm", specs), perception=EVAL_PERCEPTION)
-    records = (
-        closed_eval(tmp / "out", embedder, seen)
-        .run_chain(MAIN["fsm"], 0, training_day, days)
-        .records
-    )
+    ev = closed_eval(tmp / "out", embedder, seen)
+    records = {}
+    for name in ("zero_shot", "fsm"):  # fsm last: ``seen`` holds its nights only
+        days = ClosedDays(ROUTINE, closed_specs(tmp / name, specs), perception=EVAL_PERCEPTION)
+        records[name] = ev.run_chain(MAIN[name], 0, training_day, days).records
     return tmp, records, seen, (training_day, specs)
 
 
-def test_closed_records_and_days(closed):
+def test_every_condition_writes_closed_records_and_days(closed):
     tmp, records, _, _ = closed
-    assert [r["day"] for r in records] == [1, 2]
-    assert {(r["experiment"], r["loop"]) for r in records} == {(CLOSED_MAIN, "closed")}
-    assert all(0.0 <= r["f1"] <= 1.0 for r in records)
-    for d in (1, 2):  # the condition lived its own days, with their truth
-        assert load_day(tmp / "fsm" / f"day_{d:02d}").has_truth
-    assert len((tmp / "out" / "records.jsonl").read_text().splitlines()) == 2
+    for name, rs in records.items():
+        assert [r["day"] for r in rs] == [1, 2]
+        assert {(r["experiment"], r["loop"]) for r in rs} == {(CLOSED_MAIN, "closed")}
+        assert all(0.0 <= r["f1"] <= 1.0 for r in rs)
+        for d in (1, 2):  # each condition lived its own days, with their truth
+            assert load_day(tmp / name / f"day_{d:02d}").has_truth
+    assert len((tmp / "out" / "records.jsonl").read_text().splitlines()) == 4
+    # Different decisions, different days: the robot's help changed what happened.
+    zero, fsm = (load_day(tmp / n / "day_01").truth.labels for n in ("zero_shot", "fsm"))
+    assert zero != fsm
 
 
 def test_what_the_robot_did_is_in_the_truth_and_reaches_the_reflector(closed):
@@ -107,7 +111,7 @@ def test_a_second_run_gives_the_same_record_and_day(closed, tmp_path, embedder):
         .records
     )
     strip = lambda r: {k: v for k, v in r.items() if k not in TIMING}  # noqa: E731
-    assert strip(again) == strip(records[0])
+    assert strip(again) == strip(records["fsm"][0])
     a, b = tmp / "fsm" / "day_01", tmp_path / "fsm" / "day_01"
     for name in ("robot.jsonl", "events.jsonl", "truth/labels.csv", "truth/actions.jsonl"):
         assert (a / name).read_text() == (b / name).read_text(), name
@@ -126,7 +130,8 @@ def test_a_lived_day_has_one_decision_per_frame(tmp_path, embedder):
 def test_cli_closed_loop_records_and_report(tmp_path):
     out = tmp_path / "run"
     argv = ["eval", "--routine", "scenario_a", "--days", "2", "--seeds", "1",
-            "--conditions", "zero_shot,fsm", "--closed-loop", "--out", str(out), "--quiet", "--jobs", "1"]  # fmt: skip
+            "--conditions", "zero_shot", "--closed-loop", "--out", str(out), "--quiet", "--jobs", "1",
+            "--no-report"]  # fmt: skip
     assert main(argv) == 0
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["config"]["closed_loop"] is True
@@ -134,15 +139,17 @@ def test_cli_closed_loop_records_and_report(tmp_path):
     assert runs == {
         (exp, loop, cond, day)
         for exp, loop in (("main", "open"), (CLOSED_MAIN, "closed"))
-        for cond in ("zero_shot", "fsm")
+        for cond in ("zero_shot",)
         for day in (1, 2)
     }
-    for cond in ("zero_shot", "fsm"):
+    for cond in ("zero_shot",):
         lived = out / "days" / "scenario_a" / "closed" / "default" / cond / "seed_0"
         assert sorted(p.name for p in lived.iterdir()) == ["day_01", "day_02"]
-    report = (out / "report.md").read_text()
-    assert "## Open and closed loop" in report
-    row = next(line for line in report.splitlines() if line.startswith("| fsm | "))
+    table = loop_comparison(
+        doc["aggregates"]
+    )  # report.md's section (the plots are not needed here)
+    assert table[0] == "## Open and closed loop"
+    row = next(line for line in table if line.startswith("| zero_shot | "))
     assert row.count("|") == 6 and "n/a" not in row
     # A second run resumes: every record is already there, nothing changes.
     first = (out / "records.jsonl").read_text()

@@ -294,7 +294,7 @@ def _perception_md(aggregates: Sequence[dict[str, Any]], config: dict) -> list[s
 # --- open and closed loop ------------------------------------------------------------
 
 
-def _loop_md(aggregates: Sequence[dict[str, Any]]) -> list[str]:
+def loop_comparison(aggregates: Sequence[dict[str, Any]]) -> list[str]:
     """Open against closed loop, per condition (when the run has both)."""
     from pam.eval.plan import CLOSED_MAIN
 
@@ -361,7 +361,7 @@ def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
     config = metrics.get("config") or {}
     md += ["```json", json.dumps(config, indent=2, sort_keys=True, default=str), "```", ""]
     md += _perception_md(aggregates, config)
-    md += _loop_md(aggregates)
+    md += loop_comparison(aggregates)
     md += _findings_md(findings)
 
     transfer_done = False
