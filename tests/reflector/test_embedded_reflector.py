@@ -180,6 +180,33 @@ def test_a_rule_the_person_undid_is_removed(routine, tmp_path):
     assert any(r.action == t1 for r in new.memory.state("arriving").rules)  # the good one stays
 
 
+def test_help_the_person_used_is_not_undone(routine, tmp_path):
+    """Closed loop: the robot brings the cereal as the person sits down; they pour from it,
+    then put it back as every day. That is the routine, not a refusal: the rule stays."""
+    sim = DeskSim(routine, "day1", 3, day=1)
+    t_done = None
+    while not sim.done:
+        sim.step()
+        if t_done is None and sim.world.person.posture == "seated" and sim.perform("T1").accepted:
+            t_done = sim.time
+    assert t_done is not None
+    folder = tmp_path / "day_01"
+    folder.mkdir()
+    write_logs(folder, routine, sim, sim.result(), 3)
+    day = load_day(folder, check_frames=False)
+    person = [a for a in day.truth.actions if a.actor == "person" and "cereal" in a.objects]
+    kinds = [a.kind for a in person]
+    assert "pour" in kinds and kinds.index("pour") < kinds.index("put_back")  # used, then away
+    t1 = "Pick up the cereal and place it next to the person."
+    prior = FsmMemory(
+        initial_state="arriving",
+        states=(State(id="arriving", rules=(Rule("Person sits down at the desk", t1),)),),
+    )
+    robot = (RobotOutcome(t_done, 0, t1, "succeeded"),)
+    new = EmbeddedReflector("fsm", routine.catalog).reflect(day.observation(robot=robot), prior)
+    assert any(r.action == t1 for r in new.memory.state("arriving").rules)
+
+
 def test_another_catalogue_keeps_the_prior(day1):
     prior = ListMemory()
     r = EmbeddedReflector("list", builtin_catalog("scenario_b")).reflect(day1.observation(), prior)

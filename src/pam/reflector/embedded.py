@@ -431,12 +431,16 @@ class _Day:
                 )
                 if delivered is None:
                     continue
-                undone = any(
-                    m.start > delivered
-                    and m.start - delivered < UNDO_WINDOW_S
-                    and m.source in dest
-                    and m.to not in dest
-                    for m in tl.moves(name)
+                # Undone: the person's next move of it takes it away again, soon and without
+                # using it first (pouring from what was brought, then putting it back, is
+                # the routine, not a refusal of the help).
+                first = next((m for m in tl.moves(name) if m.start > delivered), None)
+                undone = (
+                    first is not None
+                    and first.start - delivered < UNDO_WINDOW_S
+                    and first.source in dest
+                    and first.to not in dest
+                    and tl.split(first)[1] is None
                 )
                 if not undone:
                     continue
