@@ -7,7 +7,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 from pam.datafile import DataFileError
 from pam_camera_service.config import CameraConfig, Source
 

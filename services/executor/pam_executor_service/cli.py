@@ -8,7 +8,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, zenoh_config_from_args
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 from pam_executor_service.config import DEFAULT_ADDR, POLICIES, ExecutorServiceConfig
 
 

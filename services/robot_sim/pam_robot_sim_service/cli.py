@@ -8,7 +8,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 from pam.opengl import HELP as HEADLESS_HELP
 from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
 

@@ -12,7 +12,7 @@ import argparse
 import textwrap
 
 from pam.cli import memory_commands as c
-from pam.cli.main import EXIT_OK, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_OK, EXIT_USAGE, CliError
 from pam.cli.memory_cmd import _connection_options
 from pam.memory.store import AUTHORS, MemoryStore
 

@@ -11,7 +11,7 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from pam.cli.main import EXIT_OK, EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_OK, EXIT_SERVER, EXIT_USAGE, CliError
 from pam.memory import codec
 from pam.memory.store import (
     AlreadyExists,

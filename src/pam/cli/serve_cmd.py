@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 
 _RAW = argparse.RawDescriptionHelpFormatter
 

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError, check_output
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError, check_output
 
 
 def _vlm_args(p: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 import textwrap
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.main import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from pam.cli.main import EXIT_SERVER, CliError
+from pam.cli.errors import EXIT_SERVER, CliError
 from pam.opengl import HELP as HEADLESS_HELP
 
 
