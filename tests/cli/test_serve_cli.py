@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from pam_memory_service.process import ServiceProcess
 
 from pam.memory.client import RemoteMemoryStore
@@ -46,14 +47,39 @@ def test_sigterm_stops_gracefully(
         assert proc.proc.stdout.read().strip() == "memory service stopping"
 
 
-def test_python_dash_m_runs_the_same_service(tmp_path: Path) -> None:
+# Each service's package and an option only it has.
+SERVICE_OPTIONS = {
+    "memory": "--db",
+    "executor": "--policy",
+    "robot_sim": "--perception",
+    "camera": "--source",
+    "predictor": "--executor-addr",
+    "reflector": "--days-from",
+}
+
+
+@pytest.mark.parametrize("name", sorted(SERVICE_OPTIONS))
+def test_python_dash_m_runs_the_same_service(name: str) -> None:
     r = subprocess.run(
-        [sys.executable, "-m", "pam_memory_service", "--help"],
+        [sys.executable, "-m", f"pam_{name}_service", "--help"],
         capture_output=True,
         text=True,
         timeout=30,
     )
-    assert r.returncode == 0 and "usage: pam serve memory" in r.stdout
+    assert r.returncode == 0 and f"usage: pam serve {name}" in r.stdout, r.stderr
+    assert SERVICE_OPTIONS[name] in r.stdout and "--help" in r.stdout
+    assert r.stdout == run_pam("serve", name, "--help").stdout
+
+
+def test_python_dash_m_reports_errors_as_pam_serve_does() -> None:
+    args = ("--db", "/no/such/dir/m.db")
+    r = subprocess.run(
+        [sys.executable, "-m", "pam_memory_service", *args],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert (r.returncode, r.stderr) == (2, run_pam("serve", "memory", *args).stderr)
 
 
 def _stderr_of_a_run(tmp_path: Path, *args: str) -> str:

@@ -7,7 +7,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.service import service_main, serving
 from pam.datafile import DataFileError
 from pam_camera_service.config import CameraConfig, Source
 
@@ -35,22 +35,11 @@ def config_from_args(args: argparse.Namespace) -> CameraConfig:
     )
 
 
-def _serve(args: argparse.Namespace) -> int:
-    try:
-        config = config_from_args(args)
-    except ValueError as exc:
-        raise CliError(f"serve camera: {exc}", EXIT_USAGE) from None
+def _run(config: CameraConfig) -> int:
     from pam_camera_service.service import CameraService
 
-    try:
-        with stop_on_signals() as stop:
-            return CameraService(config, stop).run()
-    except KeyError as exc:  # an unknown catalogue
-        raise CliError(f"serve camera: {exc}", EXIT_USAGE) from None
-    except DataFileError as exc:  # a catalogue file or replayed day that cannot be read
-        raise CliError(f"serve camera: {exc}", EXIT_USAGE) from None
-    except (OSError, RuntimeError, ValueError) as exc:
-        raise CliError(f"serve camera: {exc}", EXIT_SERVER) from None
+    with stop_on_signals() as stop:
+        return CameraService(config, stop).run()
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -94,4 +83,18 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--day", type=int, default=1, metavar="N", help="day index opencv frames carry")
     p.add_argument("--max-feed-frames", type=int, metavar="N", help="stop after N feed frames")
     add_zenoh_arguments(p)
-    p.set_defaults(func=_serve)
+    p.set_defaults(
+        func=serving(
+            "camera",
+            config_from_args,
+            _run,
+            # an unknown catalogue; a catalogue file or replayed day that cannot be read
+            usage_errors=(KeyError, DataFileError),
+            server_errors=(OSError, RuntimeError, ValueError),
+        )
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pam_camera_service ARGS``: the same as ``pam serve camera ARGS``."""
+    return service_main("camera", register, argv)

@@ -8,7 +8,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, zenoh_config_from_args
-from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.service import service_main, serving
 from pam_executor_service.config import DEFAULT_ADDR, POLICIES, ExecutorServiceConfig
 
 
@@ -30,17 +30,10 @@ def config_from_args(args: argparse.Namespace) -> ExecutorServiceConfig:
     )
 
 
-def _serve(args: argparse.Namespace) -> int:
-    try:
-        config = config_from_args(args)
-    except ValueError as exc:
-        raise CliError(f"serve executor: {exc}", EXIT_USAGE) from None
+def _run(config: ExecutorServiceConfig) -> int:
     from pam_executor_service.server import run
 
-    try:
-        return run(config)
-    except (OSError, RuntimeError, ValueError) as exc:  # CheckpointError is a ValueError
-        raise CliError(f"serve executor: {exc}", EXIT_SERVER) from None
+    return run(config)
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -79,4 +72,16 @@ def register(services: argparse._SubParsersAction) -> None:
         "--grace", type=float, default=2.0, metavar="S", help="seconds in-flight calls get on stop"
     )
     add_zenoh_arguments(p)
-    p.set_defaults(func=_serve)
+    p.set_defaults(
+        func=serving(
+            "executor",
+            config_from_args,
+            _run,
+            server_errors=(OSError, RuntimeError, ValueError),  # CheckpointError is a ValueError
+        )
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pam_executor_service ARGS``: the same as ``pam serve executor ARGS``."""
+    return service_main("executor", register, argv)

@@ -6,38 +6,34 @@ import argparse
 import textwrap
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.service import service_main, serving
 from pam_predictor_service.config import PredictorServiceConfig
 
 
-def _serve(args: argparse.Namespace) -> int:
-    try:
-        config = PredictorServiceConfig(
-            routine=args.routine,
-            robot=args.robot,
-            memory_addr=args.memory_addr,
-            memory_user=args.memory_user,
-            memory_name=args.memory_name,
-            executor_addr=args.executor_addr,
-            backend=args.backend,
-            vlm_url=args.vlm_url,
-            vlm_model=args.vlm_model,
-            vlm_api_key=args.vlm_api_key,
-            unhealthy_after=args.unhealthy_after,
-            max_ticks=args.max_ticks,
-            zenoh=zenoh_config_from_args(args),
-        )
-    except ValueError as exc:
-        raise CliError(f"serve predictor: {exc}", EXIT_USAGE) from None
+def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
+    """The validated config the flags describe (ValueError naming the bad value)."""
+    return PredictorServiceConfig(
+        routine=args.routine,
+        robot=args.robot,
+        memory_addr=args.memory_addr,
+        memory_user=args.memory_user,
+        memory_name=args.memory_name,
+        executor_addr=args.executor_addr,
+        backend=args.backend,
+        vlm_url=args.vlm_url,
+        vlm_model=args.vlm_model,
+        vlm_api_key=args.vlm_api_key,
+        unhealthy_after=args.unhealthy_after,
+        max_ticks=args.max_ticks,
+        zenoh=zenoh_config_from_args(args),
+    )
+
+
+def _run(config: PredictorServiceConfig) -> int:
     from pam_predictor_service.service import PredictorService
 
-    try:
-        with stop_on_signals() as stop:
-            return PredictorService(config, stop).run()
-    except (KeyError, FileNotFoundError) as exc:
-        raise CliError(f"serve predictor: {exc}", EXIT_USAGE) from None
-    except (OSError, RuntimeError) as exc:
-        raise CliError(f"serve predictor: {exc}", EXIT_SERVER) from None
+    with stop_on_signals() as stop:
+        return PredictorService(config, stop).run()
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -80,4 +76,16 @@ def register(services: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks (tests)")
     add_zenoh_arguments(p)
-    p.set_defaults(func=_serve)
+    p.set_defaults(
+        func=serving(
+            "predictor",
+            config_from_args,
+            _run,
+            usage_errors=(KeyError, FileNotFoundError),  # an unknown routine, a missing file
+        )
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pam_predictor_service ARGS``: the same as ``pam serve predictor ARGS``."""
+    return service_main("predictor", register, argv)

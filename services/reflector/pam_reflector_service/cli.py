@@ -6,39 +6,35 @@ import argparse
 import textwrap
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.service import service_main, serving
 from pam_reflector_service.config import ReflectorServiceConfig
 
 
-def _serve(args: argparse.Namespace) -> int:
-    try:
-        config = ReflectorServiceConfig(
-            memory_addr=args.memory_addr,
-            routine=args.routine,
-            robot=args.robot,
-            memory_user=args.memory_user,
-            memory_name=args.memory_name,
-            kind=args.kind,
-            backend=args.backend,
-            vlm_url=args.vlm_url,
-            vlm_model=args.vlm_model,
-            vlm_api_key=args.vlm_api_key,
-            memory_token=args.memory_token,
-            max_days=args.max_days,
-            zenoh=zenoh_config_from_args(args),
-            days_from=args.days_from,
-        )
-    except ValueError as exc:
-        raise CliError(f"serve reflector: {exc}", EXIT_USAGE) from None
+def config_from_args(args: argparse.Namespace) -> ReflectorServiceConfig:
+    """The validated config the flags describe (ValueError naming the bad value)."""
+    return ReflectorServiceConfig(
+        memory_addr=args.memory_addr,
+        routine=args.routine,
+        robot=args.robot,
+        memory_user=args.memory_user,
+        memory_name=args.memory_name,
+        kind=args.kind,
+        backend=args.backend,
+        vlm_url=args.vlm_url,
+        vlm_model=args.vlm_model,
+        vlm_api_key=args.vlm_api_key,
+        memory_token=args.memory_token,
+        max_days=args.max_days,
+        zenoh=zenoh_config_from_args(args),
+        days_from=args.days_from,
+    )
+
+
+def _run(config: ReflectorServiceConfig) -> int:
     from pam_reflector_service.service import ReflectorService
 
-    try:
-        with stop_on_signals() as stop:
-            return ReflectorService(config, stop).run()
-    except (KeyError, FileNotFoundError) as exc:
-        raise CliError(f"serve reflector: {exc}", EXIT_USAGE) from None
-    except (OSError, RuntimeError) as exc:
-        raise CliError(f"serve reflector: {exc}", EXIT_SERVER) from None
+    with stop_on_signals() as stop:
+        return ReflectorService(config, stop).run()
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -83,4 +79,16 @@ def register(services: argparse._SubParsersAction) -> None:
         "robot_sim's day folders (no frames: embedded backend only)",
     )
     add_zenoh_arguments(p)
-    p.set_defaults(func=_serve)
+    p.set_defaults(
+        func=serving(
+            "reflector",
+            config_from_args,
+            _run,
+            usage_errors=(KeyError, FileNotFoundError),  # an unknown routine, a missing file
+        )
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pam_reflector_service ARGS``: the same as ``pam serve reflector ARGS``."""
+    return service_main("reflector", register, argv)

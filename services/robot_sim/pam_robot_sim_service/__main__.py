@@ -1,16 +1,14 @@
-"""``python -m pam_robot_sim_service [OPTIONS]``: the same as ``pam serve robot_sim [OPTIONS]``."""
+"""``python -m pam_robot_sim_service [OPTIONS]``: the same as ``pam serve robot_sim [OPTIONS]``.
+
+One code path: both run this package's CLI (``pam_robot_sim_service.cli``), so the two ways to
+start the service cannot drift apart.
+"""
 
 from __future__ import annotations
 
 import sys
 
-
-def main(argv: list[str] | None = None) -> int:
-    from pam.cli.main import main as pam_main
-
-    args = sys.argv[1:] if argv is None else argv
-    return pam_main(["serve", "robot_sim", *args])
-
+from pam_robot_sim_service.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -8,7 +8,7 @@ import textwrap
 from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
-from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
+from pam.cli.service import service_main, serving
 from pam.opengl import HELP as HEADLESS_HELP
 from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
 
@@ -36,20 +36,11 @@ def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
     )
 
 
-def _serve(args: argparse.Namespace) -> int:
-    try:
-        config = config_from_args(args)
-    except ValueError as exc:
-        raise CliError(f"serve robot_sim: {exc}", EXIT_USAGE) from None
+def _run(config: RobotSimConfig) -> int:
     from pam_robot_sim_service.service import RobotSimService
 
-    try:
-        with stop_on_signals() as stop:
-            return RobotSimService(config, stop).run()
-    except (KeyError, ValueError) as exc:  # an unknown routine or variant
-        raise CliError(f"serve robot_sim: {exc}", EXIT_USAGE) from None
-    except (OSError, RuntimeError) as exc:
-        raise CliError(f"serve robot_sim: {exc}", EXIT_SERVER) from None
+    with stop_on_signals() as stop:
+        return RobotSimService(config, stop).run()
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -108,4 +99,16 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="DIR", help="write each day's ground truth folder here")
     p.add_argument("--hold", action="store_true", help="after the last day, stay up until SIGTERM")
     add_zenoh_arguments(p)
-    p.set_defaults(func=_serve)
+    p.set_defaults(
+        func=serving(
+            "robot_sim",
+            config_from_args,
+            _run,
+            usage_errors=(KeyError, ValueError),  # an unknown routine or variant
+        )
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pam_robot_sim_service ARGS``: the same as ``pam serve robot_sim ARGS``."""
+    return service_main("robot_sim", register, argv)
