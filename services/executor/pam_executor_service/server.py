@@ -10,21 +10,18 @@ with the services issue.
 from __future__ import annotations
 
 import sys
-import threading
 from concurrent import futures
 from typing import TextIO
 
 import grpc
-from grpc_health.v1 import health, health_pb2, health_pb2_grpc
-from grpc_reflection.v1alpha import reflection
 
-from pam.bus.service import stop_on_signals
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.interface import PolicyFactory, skill_factory
 from pam.executor.tabletop import Tabletop, build_tabletop
+from pam.grpc_server import GrpcServer, run_until_stopped
 from pam.memory.catalog import builtin_catalog
 from pam.v1 import executor_pb2, executor_pb2_grpc
-from pam_executor_service.config import ExecutorServiceConfig, split_addr
+from pam_executor_service.config import ExecutorServiceConfig
 from pam_executor_service.servicer import ExecutorServicer
 
 SERVICE_NAME = executor_pb2.DESCRIPTOR.services_by_name["ExecutorService"].full_name
@@ -40,8 +37,10 @@ def _policy_factory(config: ExecutorServiceConfig, scene: Tabletop) -> PolicyFac
     return policy.for_task
 
 
-class ExecutorServer:
+class ExecutorServer(GrpcServer):
     """An executor service on ``config.addr``; ``executor`` defaults to the tabletop (owned)."""
+
+    SERVICE_NAME = SERVICE_NAME
 
     def __init__(self, config: ExecutorServiceConfig, executor: Executor | None = None) -> None:
         self.config = config
@@ -61,22 +60,13 @@ class ExecutorServer:
             )
         self.executor = executor
         self.servicer = ExecutorServicer(executor)
-        self.health = health.HealthServicer()
-        self._server = grpc.server(
+        server = grpc.server(
             futures.ThreadPoolExecutor(
                 max_workers=config.max_workers, thread_name_prefix="executor"
             )
         )
-        executor_pb2_grpc.add_ExecutorServiceServicer_to_server(self.servicer, self._server)
-        health_pb2_grpc.add_HealthServicer_to_server(self.health, self._server)
-        reflection.enable_server_reflection(
-            (SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), self._server
-        )
-        self.port = self._server.add_insecure_port(config.addr)
-        if not self.port:
-            raise OSError(f"cannot listen on {config.addr}")
-        self.address = f"{split_addr(config.addr)[0]}:{self.port}"
-        self._stopped = threading.Event()
+        executor_pb2_grpc.add_ExecutorServiceServicer_to_server(self.servicer, server)
+        self._listen(server, config.addr, config.grace_s)
 
     def _robot_sim_executor(self, config: ExecutorServiceConfig) -> Executor:
         """An executor whose world and arm are robot_sim's, over Zenoh."""
@@ -95,47 +85,26 @@ class ExecutorServer:
             ExecutorConfig(max_task_time=config.max_task_time),
         )
 
-    def start(self) -> ExecutorServer:
-        self._server.start()
-        for name in ("", SERVICE_NAME):
-            self.health.set(name, health_pb2.HealthCheckResponse.SERVING)
-        return self
-
-    def stop(self, grace: float | None = None) -> None:
-        """Report NOT_SERVING, cancel the running task, end watches, close."""
-        if self._stopped.is_set():
-            return
-        self._stopped.set()
-        self.health.enter_graceful_shutdown()
+    def _end_streams(self) -> None:
         if self._owns_executor:
-            self.executor.close()  # ends every WatchTasks stream
-        self._server.stop(self.config.grace_s if grace is None else grace).wait()
+            self.executor.close()  # cancels the running task, ends every WatchTasks stream
+
+    def _release(self) -> None:
         if self.scene is not None:
             self.scene.close()
         if self._zenoh is not None:
             self._zenoh.__exit__(None, None, None)
 
-    def __enter__(self) -> ExecutorServer:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop(0)
-
 
 def run(config: ExecutorServiceConfig, out: TextIO = sys.stdout) -> int:
     """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
-    with stop_on_signals() as stop:
-        server = ExecutorServer(config).start()
-        try:
-            print(
-                f"executor service listening on {server.address}"
-                f" (scenario {config.scenario}, policy {config.policy}, "
-                f"{'robot_sim over Zenoh' if config.world == 'robot_sim' else 'standalone tabletop'})",
-                file=out,
-                flush=True,
-            )
-            stop.wait()
-            print("executor service stopping", file=out, flush=True)
-        finally:
-            server.stop()
-    return 0
+    world = "robot_sim over Zenoh" if config.world == "robot_sim" else "standalone tabletop"
+    return run_until_stopped(
+        "executor",
+        lambda: ExecutorServer(config),
+        lambda server: (
+            f"executor service listening on {server.address}"
+            f" (scenario {config.scenario}, policy {config.policy}, {world})"
+        ),
+        out,
+    )
