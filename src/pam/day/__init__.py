@@ -8,7 +8,7 @@ System 2 may see); ``Day.truth`` the labels and the action log (the scorer's).
 
 from pam.day.format import DAY_FORMAT, FRAME_PATTERN, VIEWS
 from pam.day.reader import Day, DayFormatError, DayTruth, load_day, load_truth
-from pam.day.truth import NO_ACT, ActionRecord, FrameLabel, TaskOccurrence
+from pam.day.truth import ActionRecord, FrameLabel, TaskOccurrence
 from pam.day.writer import (
     DayWriter,
     jsonl,
@@ -21,7 +21,6 @@ from pam.day.writer import (
 __all__ = [
     "DAY_FORMAT",
     "FRAME_PATTERN",
-    "NO_ACT",
     "VIEWS",
     "ActionRecord",
     "Day",

@@ -19,8 +19,8 @@ from typing import Any
 from pam import datafile
 from pam.datafile import DataFileError
 from pam.day import format as fmt
-from pam.day.truth import NO_ACT, ActionRecord, FrameLabel, TaskOccurrence
-from pam.memory.catalog import TaskCatalog
+from pam.day.truth import ActionRecord, FrameLabel, TaskOccurrence
+from pam.memory.catalog import NO_ACT, NO_ACT_LABEL, TaskCatalog
 from pam.perception import DayObservation, RobotOutcome, SceneEvent, SceneState
 from pam.schema import SchemaValidator
 
@@ -42,7 +42,7 @@ class DayTruth:
     def label_indices(self, catalog: TaskCatalog) -> list[int]:
         """Each frame's label as a catalogue index (``pam.memory.catalog.NO_ACT`` = -1)."""
         index = {t.id: i for i, t in enumerate(catalog)}
-        return [-1 if lab.label == NO_ACT else index[lab.label] for lab in self.labels]
+        return [NO_ACT if lab.label == NO_ACT_LABEL else index[lab.label] for lab in self.labels]
 
     def states(self) -> Iterator[dict[str, Any]]:
         """The true per-tick scene states (simulated days), streamed; empty when absent."""

@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-NO_ACT = "NO_ACT"  # the label of a frame where no task is appropriate
 ACTORS = ("person", "robot")
 
 
@@ -124,7 +123,7 @@ class TaskOccurrence:
 
 @dataclass(frozen=True)
 class FrameLabel:
-    """The label of one frame: NO_ACT or a task id, at ``t_s`` seconds."""
+    """The label of one frame: ``pam.memory.catalog.NO_ACT_LABEL`` or a task id, at ``t_s`` seconds."""
 
     frame: int
     t_s: float

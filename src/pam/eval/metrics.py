@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
-NO_ACT = -1
+from pam.memory.catalog import NO_ACT
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 :class:`World` is deliberately small so that both the standalone tabletop
 (:mod:`pam.executor.tabletop`, physics in-process) and the simulated desk (``pam.sim``)
-can implement it. Places are those of ``pam.sim.world.PLACES``.
+can implement it. Places are those of ``pam.perception.PLACES``.
 """
 
 from __future__ import annotations
@@ -17,8 +17,6 @@ from pam.memory.action import normalize_object
 from pam.memory.catalog import Task
 from pam.robot.skill import PlaceRegion
 
-# Where an object can be (the vocabulary of pam.sim.world.PLACES).
-PLACES = ("storage", "desk", "near_person", "hand", "gripper", "trash", "gone")
 # A catalogue location -> the place an object is in once the task is done.
 DESTINATION_PLACE = {
     "next to the person": "near_person",

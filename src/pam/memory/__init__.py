@@ -9,7 +9,7 @@ Typical use::
 """
 
 from pam.memory.action import LOCATIONS, Action, ActionFormatError, parse_action
-from pam.memory.catalog import NO_ACT, Task, TaskCatalog, builtin_catalog
+from pam.memory.catalog import NO_ACT, NO_ACT_LABEL, Task, TaskCatalog, builtin_catalog
 from pam.memory.codec import (
     MemoryFormatError,
     dumps,
@@ -40,6 +40,7 @@ from pam.memory.validate import Issue, MemoryValidationError, Report, validate
 __all__ = [
     "LOCATIONS",
     "NO_ACT",
+    "NO_ACT_LABEL",
     "Action",
     "ActionFormatError",
     "FsmMemory",

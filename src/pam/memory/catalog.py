@@ -16,7 +16,9 @@ from typing import Any
 from pam import datafile
 from pam.memory.action import Action, ActionFormatError, normalize_object, parse_action
 
-NO_ACT = -1
+NO_ACT = -1  # the task index meaning "no task is appropriate now" (predictions, labels)
+# The same class where labels are task ids (frame labels, tables): one name for both.
+NO_ACT_LABEL = "NO_ACT"
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ import bisect
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from pam.day.truth import NO_ACT, ActionRecord, TaskOccurrence
+from pam.day.truth import ActionRecord, TaskOccurrence
+from pam.memory.catalog import NO_ACT_LABEL as NO_ACT  # the label (a string)
 from pam.memory.catalog import TaskCatalog
 from pam.sim.routine import PERSON_KIND_FOR_PLACE, AnnotationRule, EventMatch
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from pam.perception import PLACES
 from pam.sim.layout import GRIPPER_HOME, DeskLayout, Vec3
 from pam.sim.routine import ObjectSpec
 
-PLACES = ("storage", "desk", "near_person", "hand", "gripper", "trash", "gone")
 ON_DESK = ("desk", "near_person")
 
 
