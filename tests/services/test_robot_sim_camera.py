@@ -15,8 +15,7 @@ from pathlib import Path
 import pytest
 
 from pam.bus import keys
-from pam.bus.keys import health_key
-from pam.bus.service_keys import CAMERA_DAY_RECORDED, SIM_PICK_PLACE
+from pam.bus.keys import CAMERA_DAY_RECORDED, SIM_PICK_PLACE, health_key
 from pam.bus.session import subscribe
 from pam.day import load_day
 from pam.v1 import common_pb2, decision_pb2, perception_pb2

@@ -17,8 +17,8 @@ import zenoh
 from google.protobuf.message import Message
 
 from pam.bus import keys
+from pam.bus.keys import CAMERA_DAY_RECORDED, SIM_EVENTS
 from pam.bus.service import declare_health
-from pam.bus.service_keys import CAMERA_DAY_RECORDED, SIM_EVENTS
 from pam.bus.session import decode, open_session, publish, subscribe
 from pam.memory.catalog import TaskCatalog, builtin_catalog
 from pam.v1 import common_pb2, decision_pb2, perception_pb2

@@ -20,8 +20,8 @@ import threading
 from pathlib import Path
 
 from pam.bus import keys
+from pam.bus.keys import CAMERA_DAY_RECORDED
 from pam.bus.service import declare_health
-from pam.bus.service_keys import CAMERA_DAY_RECORDED
 from pam.bus.session import open_session, subscribe
 from pam.day import DayFormatError, load_day
 from pam.memory import diff

@@ -4,8 +4,8 @@ What goes on the bus is what a camera-based perception module would publish: per
 (1 / tick_hz simulated seconds) the perceived scene events and the tracker's scene state
 (both with the configured perception noise), and the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
 the ClockTick (robot_sim owns time for simulated days); at the end of each day a DayEnd.
-Pick-and-place requests (``service_keys.SIM_PICK_PLACE``) and event-history queries
-(``service_keys.SIM_EVENTS``) are queued by the Zenoh callback
+Pick-and-place requests (``keys.SIM_PICK_PLACE``) and event-history queries
+(``keys.SIM_EVENTS``) are queued by the Zenoh callback
 and answered by the simulation loop between ticks, so the DeskSim is only touched by one
 thread and a reply names the simulated time it was decided at.
 """
@@ -23,8 +23,8 @@ import numpy as np
 import zenoh
 
 from pam.bus import keys
+from pam.bus.keys import SIM_EVENTS, SIM_PICK_PLACE
 from pam.bus.service import declare_health
-from pam.bus.service_keys import SIM_EVENTS, SIM_PICK_PLACE
 from pam.bus.session import open_session, publish
 from pam.day import DayWriter
 from pam.opengl import choose_platform

@@ -22,7 +22,7 @@ import zenoh
 
 from pam.bus import keys
 from pam.bus.clock import RemoteClock
-from pam.bus.service_keys import SIM_PICK_PLACE
+from pam.bus.keys import SIM_PICK_PLACE
 from pam.bus.session import subscribe
 from pam.executor.world import DESTINATION_PLACE
 from pam.robot.policy import Outcome
