@@ -71,6 +71,15 @@ def test_python_dash_m_runs_the_same_service(name: str) -> None:
     assert r.stdout == run_pam("serve", name, "--help").stdout
 
 
+@pytest.mark.parametrize("name", sorted(SERVICE_OPTIONS))
+def test_python_dash_m_imports_no_mujoco_before_choosing_the_gl_platform(name: str) -> None:
+    # service_main calls pam.opengl.choose_platform first; that only helps if importing
+    # the entry point has not loaded MuJoCo already.
+    code = f"import sys, pam_{name}_service.__main__; assert 'mujoco' not in sys.modules"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r.stderr
+
+
 def test_python_dash_m_reports_errors_as_pam_serve_does() -> None:
     args = ("--db", "/no/such/dir/m.db")
     r = subprocess.run(
