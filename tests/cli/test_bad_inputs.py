@@ -726,6 +726,36 @@ def _argument_cases() -> list[Case]:
             ("cat.yaml:", "tasks[0].action: must be a finite number, got nan"),
         ),
         Case(
+            "serve-predictor:vlm-url",
+            lambda t, d: [
+                "serve",
+                "predictor",
+                "--backend",
+                "vlm",
+                "--vlm-url",
+                "x",
+                "--routine",
+                "scenario_a",
+            ],  # fmt: skip
+            ("serve predictor", "base_url must start with http://"),
+        ),
+        Case(
+            "serve-reflector:vlm-url",
+            lambda t, d: [
+                "serve",
+                "reflector",
+                "--backend",
+                "vlm",
+                "--vlm-url",
+                "x",
+                "--memory-addr",
+                "127.0.0.1:1",
+                "--memory-user",
+                "u",
+            ],  # fmt: skip
+            ("serve reflector", "base_url must start with http://"),
+        ),
+        Case(
             "reflect:out-under-a-file",
             lambda t, d: [
                 "reflect",
@@ -830,3 +860,19 @@ def test_in_a_fresh_interpreter(argv_of, tmp_path: Path) -> None:
     )
     assert r.returncode == 2 and r.stdout == "", r.stdout + r.stderr
     assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback(tmp_path):
+    """`pam sim generate ... | head -1`: the pipe closes; pam stops quietly."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "pam.cli.main", "sim", "generate", "--routine", "scenario_b",
+           "--days", "3", "--no-render", "--out", str(tmp_path / "days")]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()  # the reader is gone before pam has written everything
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipeError" not in err
+    assert proc.returncode in (0, 141)

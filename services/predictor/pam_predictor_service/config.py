@@ -26,6 +26,10 @@ class PredictorServiceConfig:
     def __post_init__(self) -> None:
         if self.backend not in ("embedded", "vlm"):
             raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.backend == "vlm":  # the server's settings, checked before anything starts
+            from pam.vlm.chat import VlmConfig
+
+            VlmConfig(base_url=self.vlm_url, model=self.vlm_model, api_key=self.vlm_api_key)
         for name in ("memory_addr", "executor_addr"):
             addr = getattr(self, name)
             if addr is not None and (":" not in addr or not addr.rsplit(":", 1)[1].isdigit()):

@@ -35,6 +35,12 @@ class ReflectorServiceConfig:
             raise ValueError(f"kind must be 'fsm' or 'list', got {self.kind!r}")
         if self.backend not in ("embedded", "vlm"):
             raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.backend == "vlm":  # the server's settings, checked before anything starts
+            from pam.vlm.chat import VlmConfig
+
+            VlmConfig.for_reflector(
+                base_url=self.vlm_url, model=self.vlm_model, api_key=self.vlm_api_key
+            )
         if self.days_from not in ("camera", "robot_sim"):
             raise ValueError(f"days_from must be 'camera' or 'robot_sim', got {self.days_from!r}")
         if self.max_days is not None and self.max_days < 1:

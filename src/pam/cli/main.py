@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from pam.cli.errors import (  # re-exported: older callers import them from here
@@ -71,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         return report_error(str(exc), EXIT_USAGE, as_json=as_json)
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # `pam ... | head`: the reader left; stop quietly, as cat does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 __all__ = [
