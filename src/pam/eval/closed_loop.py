@@ -118,8 +118,8 @@ def live_day(
 
     Writes it, truth included, as ``spec.path`` (replacing an older copy) and returns it
     loaded with the per-frame run. ``frames``: the predictor gets the rendered feed (needs
-    ``render``). A frame's prediction is the decision's task; a task vetoed only because
-    it is already running counts as still predicted (the robot is doing it).
+    ``render``). A frame's prediction is what the system does then: the task the arm is
+    carrying out, else the task the decision dispatched, else NO_ACT.
     """
     if frames and render is None:
         raise ValueError("a closed-loop day with frames needs a render size")
@@ -156,10 +156,10 @@ def live_day(
                 loop.tick(t)
                 decision = loop.last_decision
                 p = decision.prediction
-                asked = decision.task_index
-                if running is not None and p.task_index == running and not decision.dispatch:
-                    asked = running
-                pred.append(asked)
+                # What the system does at this frame: the task the arm is carrying out (it
+                # goes on whatever the predictor says now; a new task is refused as busy),
+                # else the task it has just dispatched, else nothing.
+                pred.append(running if running is not None else decision.task_index)
                 raw.append(p.task_index)
                 times.append(t)
                 errors += p.error is not None
