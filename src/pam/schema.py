@@ -60,12 +60,97 @@ class SchemaValidator:
 
     def __init__(self, schema: Mapping[str, Any]) -> None:
         self.schema = schema
+        self._compiled: dict[int, Any] = {}
+        self._valid = self._compile(schema)
 
     def issues(self, value: Any) -> list[SchemaIssue]:
         """All problems found, in document order (empty when the value is valid)."""
+        if self._valid(value):  # the common case, without building any field path
+            return []
         out: list[SchemaIssue] = []
         self._check(value, self.schema, "", out)
         return out
+
+    # The fast path: the same rules as ``_check``, as a yes/no test compiled once per
+    # sub-schema. A value it accepts is one ``_check`` finds nothing in; a value it
+    # refuses goes through ``_check`` for the messages.
+
+    def _compile(self, schema: Mapping[str, Any]):
+        schema = self._resolve(schema)
+        key = id(schema)
+        if key in self._compiled:
+            return self._compiled[key]
+        cell: list[Any] = []
+        self._compiled[key] = lambda v: cell[0](v)  # recursive schemas resolve late
+        tests = []
+        if "anyOf" in schema:
+            options = [self._compile(o) for o in schema["anyOf"]]
+            tests.append(lambda v: any(o(v) for o in options))
+        else:
+            if "type" in schema:
+                wanted = schema["type"]
+                tests.append(lambda v, w=wanted: self._types_match(v, w))
+            if "enum" in schema:
+                choices = schema["enum"]
+                tests.append(lambda v, c=choices: v in c)
+            lo, gt, hi = (schema.get(k) for k in ("minimum", "exclusiveMinimum", "maximum"))
+            if lo is not None or gt is not None or hi is not None:
+
+                def number(v, lo=lo, gt=gt, hi=hi) -> bool:
+                    if not isinstance(v, (int, float)) or isinstance(v, bool):
+                        return True
+                    return (
+                        (lo is None or v >= lo)
+                        and (gt is None or v > gt)
+                        and (hi is None or v <= hi)
+                    )
+
+                tests.append(number)
+            if "minLength" in schema or "pattern" in schema:
+                n, pattern = schema.get("minLength"), schema.get("pattern")
+                rx = re.compile(pattern) if pattern is not None else None
+
+                def string(v, n=n, rx=rx) -> bool:
+                    if not isinstance(v, str):
+                        return True
+                    return (n is None or len(v) >= n) and (
+                        rx is None or rx.fullmatch(v) is not None
+                    )
+
+                tests.append(string)
+            if "minItems" in schema or "items" in schema:
+                n = schema.get("minItems")
+                item = self._compile(schema["items"]) if "items" in schema else None
+
+                def array(v, n=n, item=item) -> bool:
+                    if not isinstance(v, list):
+                        return True
+                    return (n is None or len(v) >= n) and (item is None or all(map(item, v)))
+
+                tests.append(array)
+            if {"required", "properties", "additionalProperties"} & set(schema):
+                required = tuple(schema.get("required", ()))
+                props = {k: self._compile(v) for k, v in schema.get("properties", {}).items()}
+                extra = schema.get("additionalProperties", True)
+                extra_ok = self._compile(extra) if isinstance(extra, Mapping) else None
+
+                def obj(v, required=required, props=props, extra=extra, extra_ok=extra_ok) -> bool:
+                    if not isinstance(v, dict):
+                        return True
+                    if any(k not in v for k in required):
+                        return False
+                    for k, item in v.items():
+                        check = props.get(k)
+                        if check is not None:
+                            if not check(item):
+                                return False
+                        elif extra is False or extra_ok is not None and not extra_ok(item):
+                            return False
+                    return True
+
+                tests.append(obj)
+        cell.append(lambda v: all(t(v) for t in tests))
+        return self._compiled[key]
 
     def _resolve(self, schema: Mapping[str, Any]) -> Mapping[str, Any]:
         while "$ref" in schema:
