@@ -32,7 +32,11 @@ def run_eval(routine: str, days: int, seeds: int, jobs: int, out: Path) -> tuple
            "--seeds", str(seeds), "--jobs", str(jobs), "--out", str(out), "--quiet", "--no-report"]  # fmt: skip
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     t0 = time.monotonic()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    done = subprocess.run(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
+    )
+    if done.returncode != 0:
+        sys.exit(f"pam eval --routine {routine} --jobs {jobs} failed:\n{done.stderr[-3000:]}")
     wall = time.monotonic() - t0
     doc = json.loads((out / "metrics.json").read_text())
     return wall, doc["records"]

@@ -32,6 +32,7 @@ from typing import Any
 
 from pam.eval.conditions import MAIN, Condition, transfer_conditions
 from pam.eval.datasets import DayChain, DaySpec, chain_specs, ensure_day
+from pam.sim.generate import generate_day
 
 # The conditions the routine-change experiment runs (those of --conditions among them):
 # the evolving memories that should adapt, the frozen one that should not, and zero-shot
@@ -107,6 +108,11 @@ class EvalPlan:
 
         slug = variant_slug(perception)
         return self.out / "days" / routine.name / "closed" / slug / condition / f"seed_{seed}"
+
+    def render_for(self, which: int):
+        """The render of a chain's day (``which`` -1: the training day). Only a VLM
+        reflector reads the training day's frames; the embedded one needs none."""
+        return self.render if which >= 0 or self.backend == "vlm" else None
 
     def frames_for(self, cond: Condition) -> bool:
         return self.backend == "vlm" or (self.needs_frames and cond.predictor == "event_driven")
@@ -223,10 +229,13 @@ def _chain(plan: EvalPlan, key: ChainKey) -> DayChain:
     cache_key = (plan.out, key)
     if cache_key not in chains:
         routine, perception, training, days = plan.specs(key)
-        kw = {"perception": perception, "render": plan.render}
         chains[cache_key] = DayChain(
-            training=ensure_day(routine, training, **kw),
-            days=tuple(ensure_day(routine, d, **kw) for d in days),
+            training=ensure_day(
+                routine, training, perception=perception, render=plan.render_for(-1)
+            ),
+            days=tuple(
+                ensure_day(routine, d, perception=perception, render=plan.render) for d in days
+            ),
         )
     return chains[cache_key]
 
@@ -234,8 +243,16 @@ def _chain(plan: EvalPlan, key: ChainKey) -> DayChain:
 def generate_job(plan: EvalPlan, key: ChainKey, which: int) -> None:
     """Phase 1: one day of a chain on disk (``which``: -1 the training day, else day index)."""
     routine, perception, training, days = plan.specs(key)
-    ensure_day(
-        routine, training if which < 0 else days[which], perception=perception, render=plan.render
+    spec = training if which < 0 else days[which]
+    # Only written here: the chains read it (and check it) when they run.
+    generate_day(
+        routine,
+        spec.day,
+        spec.seed,
+        spec.folder,
+        render=plan.render_for(which),
+        perception=perception,
+        variant=spec.variant,
     )
 
 
@@ -392,7 +409,7 @@ def _ready(plan: EvalPlan, key: ChainKey, which: int) -> bool:
         meta = json.loads((spec.path / "meta.json").read_text())
     except (OSError, ValueError):
         return False
-    rendered = bool(meta.get("rendered")) or plan.render is None
+    rendered = bool(meta.get("rendered")) or plan.render_for(which) is None
     return rendered and meta.get("perception") == perception.to_json()
 
 
