@@ -339,12 +339,6 @@ def perception_variants(
     return out
 
 
-def variant_slug(perception) -> str:
-    """The folder a perception variant's generated days live in."""
-    name = perception.to_json()["captions"]
-    return f"{name}{'' if perception.structured else '-caption-only'}"
-
-
 class _NoBar:
     def update(self, n: int = 1) -> None: ...
     def set_description(self, text: str) -> None: ...

@@ -33,6 +33,12 @@ class DayChain:
     training_is_day1: bool = False
 
 
+def variant_slug(perception: Perception) -> str:
+    """The folder a perception variant's generated days live in."""
+    name = perception.to_json()["captions"]
+    return f"{name}{'' if perception.structured else '-caption-only'}"
+
+
 @dataclass(frozen=True)
 class DaySpec:
     """One day of a generated chain: where it lives and how it is drawn."""

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from pam.eval.conditions import MAIN, Condition, transfer_conditions
-from pam.eval.datasets import DayChain, DaySpec, chain_specs, ensure_day
+from pam.eval.datasets import DayChain, DaySpec, chain_specs, ensure_day, variant_slug
 from pam.sim.generate import generate_day
 
 # The conditions the routine-change experiment runs (those of --conditions among them):
@@ -82,8 +82,6 @@ class EvalPlan:
     # -- the chains ----------------------------------------------------------------------
 
     def root(self, routine, perception, change: bool = False) -> Path:
-        from pam.eval.cli import variant_slug
-
         root = self.out / "days" / routine.name / variant_slug(perception)
         if change:  # the routine change: its own folder of days
             assert self.change is not None
@@ -104,8 +102,6 @@ class EvalPlan:
 
     def closed_root(self, routine, perception, condition: str, seed: int) -> Path:
         """Where a condition's closed-loop days of one seed live (day_NN under it)."""
-        from pam.eval.cli import variant_slug
-
         slug = variant_slug(perception)
         return self.out / "days" / routine.name / "closed" / slug / condition / f"seed_{seed}"
 
