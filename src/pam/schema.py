@@ -149,8 +149,13 @@ class SchemaValidator:
                     return True
 
                 tests.append(obj)
-        cell.append(lambda v: all(t(v) for t in tests))
-        return self._compiled[key]
+
+        def valid(v) -> bool:
+            return all(t(v) for t in tests)
+
+        cell.append(valid)  # for a schema that refers to itself
+        self._compiled[key] = valid
+        return valid
 
     def _resolve(self, schema: Mapping[str, Any]) -> Mapping[str, Any]:
         while "$ref" in schema:
