@@ -203,9 +203,9 @@ services:
       - --reasoning-parser
       - qwen3
       - --max-model-len
-      - "32768"
+      - "65536"
       - --limit-mm-per-prompt
-      - '{"image": 5, "video": 0}'
+      - '{"image": 200, "video": 0}'
       - --port
       - "8000"
     environment:

@@ -42,6 +42,7 @@ class Reply:
     raw_body: str | None = None  # sent verbatim instead of a chat completion
     delay_s: float = 0.0  # wait before answering (beyond the client's timeout: a hang)
     usage: bool = True  # include a usage block
+    hang: bool = False  # send the status and headers, then never the body (a stalled stream)
 
     @classmethod
     def json(cls, obj: Any, **kw: Any) -> Reply:
@@ -64,6 +65,11 @@ class Reply:
     @classmethod
     def server_error(cls, status: int = 500) -> Reply:
         return cls(status=status, raw_body=json.dumps({"error": {"message": "internal error"}}))
+
+    @classmethod
+    def hung(cls) -> Reply:
+        """Headers sent, body never: the client must give up on its own deadline."""
+        return cls(hang=True)
 
     @classmethod
     def slow(cls, delay_s: float, then: Reply | None = None) -> Reply:
@@ -96,6 +102,7 @@ class RecordedRequest:
     body: dict[str, Any]
     images: list[bytes] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
+    prompt_tokens: int | None = None  # what a server that counts them (the vLLM fake) counted
 
     @property
     def system(self) -> str:
@@ -200,12 +207,16 @@ class OpenAIStub:
                 status, body, delay = stub._serve(self.path, dict(self.headers), raw)
                 if delay and stub._stopping.wait(delay):
                     return
-                data = body.encode()
+                data = b"" if body is None else body.encode()
                 try:
                     self.send_response(status)
                     self.send_header("Content-Type", "application/json")
-                    self.send_header("Content-Length", str(len(data)))
+                    self.send_header("Content-Length", str(len(data) if body is not None else 4096))
                     self.end_headers()
+                    if body is None:  # a stalled stream: the promised body never comes
+                        self.wfile.flush()
+                        stub._stopping.wait()
+                        return
                     self.wfile.write(data)
                 except (BrokenPipeError, ConnectionResetError):
                     pass  # the client gave up (timeout); nothing to answer
@@ -215,7 +226,10 @@ class OpenAIStub:
 
         return Handler
 
-    def _serve(self, path: str, headers: dict[str, str], raw: bytes) -> tuple[int, str, float]:
+    def _serve(
+        self, path: str, headers: dict[str, str], raw: bytes
+    ) -> tuple[int, str | None, float]:
+        """(status, body, delay) of the answer; body None: headers, then nothing."""
         try:
             body = json.loads(raw)
         except ValueError:
@@ -226,20 +240,32 @@ class OpenAIStub:
         if not isinstance(body, dict):
             rec.problems.append("the body is not a JSON object")
         self._check(rec, headers)
-        rejected = self.reject_response_format and "response_format" in rec.body
+        refusal = self._refusal(rec)
         with self._lock:
             self.requests.append(rec)
-            reply = self._script.popleft() if self._script and not rejected else None
-        if rejected:
-            err = {
-                "error": {"message": "response_format is not supported by this server", "code": 400}
-            }
-            return 400, json.dumps(err), 0.0
+            reply = self._script.popleft() if self._script and refusal is None else None
+        if refusal is not None:
+            status, message = refusal
+            kind = {404: "NotFoundError", 503: "ServiceUnavailableError"}.get(
+                status, "BadRequestError"
+            )
+            err = {"error": {"message": message, "type": kind, "code": status}}
+            return status, json.dumps(err), 0.0
         if reply is None:
             reply = self.default(rec) if callable(self.default) else self.default
+        if reply.hang:
+            return reply.status, None, reply.delay_s
         if reply.raw_body is not None:
             return reply.status, reply.raw_body, reply.delay_s
         return reply.status, json.dumps(self._completion(rec, reply)), reply.delay_s
+
+    def _refusal(self, rec: RecordedRequest) -> tuple[int, str] | None:
+        """(status, message) when the server refuses ``rec`` before answering; None to answer.
+
+        A refused request does not use up a scripted reply."""
+        if self.reject_response_format and "response_format" in rec.body:
+            return 400, "response_format is not supported by this server"
+        return None
 
     def _completion(self, rec: RecordedRequest, reply: Reply) -> dict[str, Any]:
         message: dict[str, Any] = {"role": "assistant", "content": reply.content}

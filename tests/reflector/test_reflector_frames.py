@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 from pam.reflector import frame_paths, load_frames, sample_uniform
+from pam.reflector.frames import REFLECTOR_FRAME_PIXELS
 from pam.vlm.images import is_jpeg
 
 
@@ -38,3 +39,21 @@ def test_load_frames_reads_paths_and_reencodes_png(tmp_path):
     assert [p.name for p in paths] == ["000000.jpg", "000001.jpg", "000002.jpg", "000003.jpg"]
     frames = load_frames(paths, 3)
     assert len(frames) == 3 and all(is_jpeg(f) for f in frames)
+
+
+def _jpeg(size: tuple[int, int]) -> bytes:
+    buf = io.BytesIO()
+    Image.new("RGB", size, (10, 200, 30)).save(buf, format="JPEG")
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("size", "expected"),
+    [((640, 240), (448, 168)), ((2560, 720), (517, 145)), ((300, 200), (300, 200))],
+)
+def test_load_frames_bounds_each_frame_to_the_pixel_budget(size, expected):
+    original = _jpeg(size)
+    (frame,) = load_frames([original], 1)
+    with Image.open(io.BytesIO(frame)) as img:
+        assert img.size == expected and img.width * img.height <= REFLECTOR_FRAME_PIXELS
+    assert (frame == original) is (size == expected)  # small enough: sent as recorded

@@ -147,6 +147,7 @@ def predict(args: argparse.Namespace) -> int:
 def reflect(args: argparse.Namespace) -> int:
     from pam.memory import diff, format_of, save
     from pam.reflector.factory import make_reflector
+    from pam.vlm.errors import error_kind
 
     try:
         format_of(args.out)
@@ -160,6 +161,9 @@ def reflect(args: argparse.Namespace) -> int:
         raise CliError(f"{args.day}: has no frames; the vlm reflector watches the day's video")
     reflector = make_reflector(args.kind, day.catalog, backend=args.backend, vlm=vlm)
     result = reflector.reflect(day.observation(feedback=args.feedback), prior)
+    if error_kind(result.error) == "too_large":  # nothing was reflected: write nothing
+        detail = result.error.split(":", 1)[1].strip()
+        raise CliError(f"the VLM server refused the reflection as too large: {detail}", EXIT_SERVER)
     if result.memory is None:
         raise CliError(f"reflection failed: {result.error}", EXIT_SERVER)
     if result.error:

@@ -1,7 +1,9 @@
 """The ``vlm`` reflector: one thinking-enabled call per day, one repair round trip if needed.
 
-The day is downsampled to 200 frames (appendix A.2); the prior memory, the summary of what
-was perceived (``pam.reflector.summary``) and the feedback go in the user turn as text. The answer is validated; on errors the model gets
+The day is downsampled to 200 frames (appendix A.2), each scaled to at most 448x168 px so
+that the request fits the served context (``pam.reflector.frames``); the prior memory, the
+summary of what was perceived (``pam.reflector.summary``) and the feedback go in the user
+turn as text. The answer is validated; on errors the model gets
 them back once and answers again; if that answer is invalid too, the prior memory is kept
 and the reflection carries the error.
 """

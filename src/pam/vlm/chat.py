@@ -18,6 +18,8 @@ from typing import Any
 
 import httpx
 
+from pam.vlm.errors import error_kind, is_size_refusal
+
 
 @dataclass(frozen=True)
 class VlmConfig:
@@ -170,7 +172,8 @@ class ChatClient:
         while True:
             attempts += 1
             reply, retryable = self._attempt(body)
-            if reply.status == 400 and "response_format" in body:
+            too_large = error_kind(reply.error) == "too_large"
+            if reply.status == 400 and "response_format" in body and not too_large:
                 # Perhaps the server rejects structured output: ask again without it.
                 body = {k: v for k, v in body.items() if k != "response_format"}
                 fell_back = True
@@ -205,7 +208,9 @@ class ChatClient:
             err = f"server_error: HTTP {resp.status_code}: {resp.text[:200]}"
             return ChatReply(error=err, status=resp.status_code), True
         if resp.status_code >= 400:
-            err = f"bad_request: HTTP {resp.status_code}: {resp.text[:200]}"
+            message = _error_message(resp)
+            kind = "too_large" if is_size_refusal(message) else "bad_request"
+            err = f"{kind}: HTTP {resp.status_code}: {message}"
             return ChatReply(error=err, status=resp.status_code), False
         return replace(_reply_from(resp), status=resp.status_code), False
 
@@ -233,6 +238,18 @@ def _reply_from(resp: httpx.Response) -> ChatReply:
     if finish == "length":
         return replace(reply, error="truncated: the answer hit max_tokens (finish_reason 'length')")
     return reply
+
+
+def _error_message(resp: httpx.Response) -> str:
+    """The server's own words: ``error.message`` (OpenAI, vLLM) or ``message``, else the body."""
+    try:
+        data = resp.json()
+        error = data.get("error") if isinstance(data.get("error"), dict) else data
+        message = error.get("message")
+    except (ValueError, AttributeError):
+        message = None
+    text = message if isinstance(message, str) and message else resp.text
+    return " ".join(text.split())[:400]
 
 
 def _count(value: object) -> int:

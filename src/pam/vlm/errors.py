@@ -6,6 +6,8 @@ the form ``"<kind>: <detail>"``; the evaluation's report counts them by kind.
 
 from __future__ import annotations
 
+import re
+
 # Every kind an error string can start with, parser and transport together.
 ERROR_KINDS: tuple[str, ...] = (
     "empty",  # no text at all
@@ -20,6 +22,7 @@ ERROR_KINDS: tuple[str, ...] = (
     "connection",  # could not connect, after the retry
     "server_error",  # HTTP 5xx after the retry
     "bad_request",  # HTTP 4xx
+    "too_large",  # HTTP 400: the request does not fit the server (images per prompt, context)
     "bad_response",  # HTTP 200 whose body is not a chat completion
     "internal",  # an unexpected exception inside the backend (a bug), turned into NO_ACT
     "invalid_memory",  # (reflector) the memory answer failed validation, after the repair
@@ -31,3 +34,17 @@ def error_kind(error: str | None) -> str | None:
     if error is None:
         return None
     return error.split(":", 1)[0].strip()
+
+
+# What vLLM (and OpenAI-compatible servers like it) say when a request is too big for them:
+# the context length (prompt + max_tokens), the images per prompt (--limit-mm-per-prompt).
+_SIZE_REFUSAL = re.compile(
+    r"maximum context length|longer than the maximum model length|context_length_exceeded"
+    r"|may be provided in one prompt|limit-mm-per-prompt",
+    re.IGNORECASE,
+)
+
+
+def is_size_refusal(message: str) -> bool:
+    """Whether a server's 400 message says the request is too large for it."""
+    return bool(_SIZE_REFUSAL.search(message))

@@ -51,3 +51,20 @@ def to_jpeg(data: bytes, *, quality: int = 85) -> bytes:
 def data_url(jpeg: bytes) -> str:
     """A JPEG as a data URL, the form OpenAI-compatible servers accept for an image."""
     return "data:image/jpeg;base64," + base64.b64encode(jpeg).decode("ascii")
+
+
+def fit_pixels(jpeg: bytes, max_pixels: int, *, quality: int = 85) -> bytes:
+    """``jpeg`` unchanged when it has at most ``max_pixels`` pixels, else scaled down (aspect
+    kept) to that area and re-encoded: a bound on what one image costs a VLM in tokens."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(jpeg)) as img:
+        w, h = img.size
+        if w * h <= max_pixels:
+            return jpeg
+        scale = (max_pixels / (w * h)) ** 0.5
+        size = (max(1, int(w * scale + 1e-9)), max(1, int(h * scale + 1e-9)))
+        small = img.convert("RGB").resize(size, Image.Resampling.BILINEAR)
+    out = io.BytesIO()
+    small.save(out, format="JPEG", quality=quality)
+    return out.getvalue()
