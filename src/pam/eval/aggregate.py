@@ -10,8 +10,13 @@ Schema ``pam.metrics/v1`` (stable: fields may be added, never renamed):
   ``no_act_precision``, ``no_act_recall``, ``no_act_f1``, ``accuracy``,
   ``first_fire_delay_s`` (mean over the day's task occurrences; null if none), ``fires``
   (per occurrence), ``per_class`` (class -> precision, recall, f1, support, predicted),
-  ``model_calls``, ``prompt_tokens``, ``completion_tokens`` (null when the backend does
-  not report them), ``wall_s`` (prediction), ``reflect_s``, ``errors``, the memory's size
+  ``model_calls`` (the predictor's, the day-1 build's on day 1, the night's reflection),
+  ``prompt_tokens``, ``completion_tokens`` (of all those calls; null when no backend
+  reports them), ``reflect_prompt_tokens``, ``reflect_completion_tokens`` (the reflector's
+  share), ``wall_s`` (prediction), ``reflect_s``, ``errors`` (predictions that failed),
+  ``build_error`` (day 1: the build from the training day failed, the day ran without
+  memory), ``reflection_error`` (the night's reflection failed, the prior memory kept),
+  ``reflection_failures`` (how many of those two failed), the memory's size
   (``memory_states``, ``memory_rules``, ``memory_clauses``, ``memory_transitions``), the
   memory used that day (``memory``) and its diff from the previous day's
   (``memory_diff``).
@@ -38,9 +43,12 @@ METRICS = (
     "accuracy",
     "first_fire_delay_s",
     "model_calls",
+    "prompt_tokens",
+    "completion_tokens",
     "wall_s",
     "reflect_s",
     "errors",
+    "reflection_failures",
     "memory_states",
     "memory_rules",
     "memory_clauses",

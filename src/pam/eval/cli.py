@@ -392,9 +392,24 @@ def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> in
         else:
             written += write_report(doc, out)
     _print_table(doc)
+    _print_failed_reflections(records)
     for p in written:
         print(f"wrote {p}")
     return 0
+
+
+def _print_failed_reflections(records: list[dict]) -> None:
+    """One line on stderr when a reflection failed: the count and the first error."""
+    n = sum(r.get("reflection_failures") or 0 for r in records)
+    first = next((r for r in records if r.get("build_error") or r.get("reflection_error")), None)
+    if first is None:
+        return
+    error = first.get("build_error") or first.get("reflection_error")
+    print(
+        f"pam eval: {n} reflection(s) failed (see report.md); first: {first['experiment']} "
+        f"{first['condition']} seed {first['seed']} day {first['day']}: {error}",
+        file=sys.stderr,
+    )
 
 
 def _print_table(doc: dict) -> None:

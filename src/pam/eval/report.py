@@ -4,7 +4,9 @@
 open against closed loop per condition when both ran; whether each of the paper's findings holds (``pam.eval.findings``) with its numbers;
 then per experiment and scenario a per-day table of every condition (P/R/F1 on T1-T6,
 NO_ACT P/R/F1, first-fire delay, model calls, wall time, memory rules, as mean +- std
-over seeds), a per-task table for the last day, the memory's evolution per day as text
+over seeds), what each day cost next to its F1 (model calls, prompt and completion tokens,
+failed predictions, failed reflections, means over seeds) and every failed reflection with
+its error, a per-task table for the last day, the memory's evolution per day as text
 diffs for one chain (FSM memory, first seed; in a transfer experiment the evolving
 source memory) and that chain's last memory as YAML; the figures of ``pam.eval.plots``
 are written next to it as ``*.png`` and embedded with relative links.
@@ -123,6 +125,55 @@ def day_table(by_cond: dict[str, list[dict[str, Any]]]) -> list[str]:
     return out
 
 
+# Cost table columns: (metric, header); means over seeds.
+COST_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("f1", "F1"),
+    ("model_calls", "model calls"),
+    ("prompt_tokens", "prompt tokens"),
+    ("completion_tokens", "completion tokens"),
+    ("errors", "prediction errors"),
+    ("reflection_failures", "reflection failures"),
+)
+
+
+def _mean_cell(value: float | None, metric: str) -> str:
+    if value is None:
+        return "n/a"
+    return f"{value:.3f}" if metric == "f1" else f"{value:,.0f}" if value >= 100 else f"{value:g}"
+
+
+def cost_table(by_cond: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """A markdown table: per condition x day, what the day cost (tokens: n/a when the backend
+    does not count them) beside its F1."""
+    head = ["condition", "day", *(h for _, h in COST_COLUMNS)]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for cond, rows in by_cond.items():
+        for a in rows:
+            cells = [_md_escape(a.get("label") or cond), str(a["day"])]
+            cells += [_mean_cell(a.get(f"{m}_mean"), m) for m, _ in COST_COLUMNS]
+            out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
+def reflection_failures(records: Sequence[dict[str, Any]], experiment: str, scenario: str):
+    """One line per failed reflection of an experiment: the day-1 build or a night's update."""
+    out = []
+    rs = [r for r in records if r["experiment"] == experiment and r["scenario"] == scenario]
+    for r in sorted(rs, key=lambda r: (r["condition"], r["seed"], r["day"])):
+        where = f"{_md_escape(r.get('label') or r['condition'])}, seed {r['seed']}"
+        if r.get("build_error"):
+            out.append(
+                f"- {where}, day {r['day']}: the build from the training day failed, the day "
+                f"ran without memory: `{_md_escape(r['build_error'])}`"
+            )
+        if r.get("reflection_error"):
+            out.append(
+                f"- {where}, night after day {r['day']}: the reflection failed, day "
+                f"{r['day'] + 1} keeps the prior memory: `{_md_escape(r['reflection_error'])}`"
+            )
+    return out
+
+
 def per_task_table(by_cond: dict[str, list[dict[str, Any]]], day: int) -> list[str]:
     """A markdown table for ``day``: one row per class x condition with P, R, F1, support."""
     aggs = {c: next((a for a in rows if a["day"] == day), None) for c, rows in by_cond.items()}
@@ -160,9 +211,11 @@ def _memory_md(records: Sequence[dict[str, Any]], experiment: str, scenario: str
         "`~` changed (`+ or` an added trigger clause), `>` moved.",
         "",
     ]
+    build_errors = {r["day"]: r.get("build_error") for r in rs}
     for day, md in chain_diffs(rs):
         if md is None:
-            out += [f"**Day {day}**: no memory.", ""]
+            why = f" (the build failed: `{build_errors[day]}`)" if build_errors.get(day) else ""
+            out += [f"**Day {day}**: no memory{why}.", ""]
             continue
         c = md.counts()
         summary = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in c.items() if v)
@@ -397,7 +450,16 @@ def write_report(metrics: dict[str, Any], out_dir: Path) -> list[Path]:
             "",
             *day_table(by_cond),
             "",
+            "### Cost per day (mean over seeds)",
+            "",
+            "Model calls and tokens count the predictor, the day-1 build from the training "
+            "day (on day 1) and the night's reflection.",
+            "",
+            *cost_table(by_cond),
+            "",
         ]
+        failures = reflection_failures(records, exp, scen)
+        md += ["### Failed reflections", "", *(failures or ["None."]), ""]
         all_days = sorted({a["day"] for rows in by_cond.values() for a in rows})
         if all_days:
             md += [

@@ -32,7 +32,7 @@ from pam.perception import RobotOutcome
 from pam.predictor.factory import make_predictor
 from pam.predictor.prediction import TaskPredictor
 from pam.predictor.replay import replay
-from pam.reflector.reflection import Reflector
+from pam.reflector.reflection import Reflection, Reflector
 
 PredictorFactory = Callable[[Condition, TaskCatalog, Memory | None], TaskPredictor]
 ReflectorFactory = Callable[[str, TaskCatalog], Reflector]
@@ -169,6 +169,19 @@ def _tokens(predictor: TaskPredictor) -> dict[str, int | None]:
     return {"prompt_tokens": stats.prompt_tokens, "completion_tokens": stats.completion_tokens}
 
 
+def _add_reflection(rec: dict[str, Any], r: Reflection) -> None:
+    """Count a reflection's calls and tokens in the day's record (the build on day 1, the
+    night's update): the record's ``prompt_tokens`` / ``completion_tokens`` are every model
+    call's, ``reflect_*`` the reflector's share; a failure is counted in ``reflection_failures``."""
+    rec["model_calls"] += r.calls
+    rec["reflection_failures"] += r.error is not None
+    for kind in ("prompt_tokens", "completion_tokens"):
+        n = getattr(r, kind)
+        rec[f"reflect_{kind}"] += n
+        if n or rec[kind] is not None:
+            rec[kind] = (rec[kind] or 0) + n
+
+
 def _memory_size(m: Memory | None) -> dict[str, int]:
     if m is None:
         return {"memory_states": 0, "memory_rules": 0, "memory_clauses": 0, "memory_transitions": 0}
@@ -277,13 +290,14 @@ class Evaluation:
         reflector = self.make_reflector(cond.memory_kind, catalog) if cond.memory_kind else None
         # The memory for day 1: the transfer's source, or built from the training day.
         found, memory = self._memory_for(key, 1)
-        build_calls = 0
+        build: Reflection | None = None
         if not found and cond.memory_kind:
             if cond.start is not None:
                 memory = cond.start
             elif cond.build and training is not None and reflector is not None:
-                r = reflector.reflect(training.observation(), None)
-                memory, build_calls = r.memory, r.calls
+                # The training day's frames go with it (a VLM reflector watches them).
+                build = reflector.reflect(training.observation(), None)
+                memory = build.memory
             if memory is not None:
                 self._save(key, memory, 1)
         previous = None
@@ -310,14 +324,23 @@ class Evaluation:
                 "seed": seed,
                 "variant": day.truth.annotation.get("variant"),
                 **score(day, run),
-                "model_calls": run.calls + (build_calls if d == 1 else 0),
+                "model_calls": run.calls,
                 **_tokens(predictor),
+                "reflect_prompt_tokens": 0,
+                "reflect_completion_tokens": 0,
                 "errors": run.errors,
+                # The day-1 build's error (the day then runs with no memory), and the night's.
+                "build_error": None,
+                "reflection_error": None,
+                "reflection_failures": 0,
                 "wall_s": run.wall_s,
                 **_memory_size(memory),
                 "memory": codec.to_dict(memory, include_meta=False) if memory is not None else None,
                 "memory_diff": diff(previous, memory).to_dict() if memory is not None else None,
             }
+            if d == 1 and build is not None:
+                rec["build_error"] = build.error
+                _add_reflection(rec, build)
             reflect_s = 0.0
             if reflector is not None and cond.evolving:
                 seen = (
@@ -328,8 +351,8 @@ class Evaluation:
                 t0 = time.perf_counter()
                 r = reflector.reflect(seen, memory)
                 reflect_s = time.perf_counter() - t0
-                rec["model_calls"] += r.calls
                 rec["reflection_error"] = r.error
+                _add_reflection(rec, r)
                 if r.memory is not None:
                     self._save(key, r.memory, d + 1)
             elif cond.memory_kind and memory is not None:
