@@ -6,6 +6,12 @@ kinds of ``pam.vlm.errors.ERROR_KINDS``). One retry with backoff covers connecti
 errors, timeouts and 5xx; a 400 on a request that carried ``response_format`` is retried
 once without it, and if that succeeds the client stops sending it (the server does not
 support it).
+
+``VlmConfig.deadline_s`` bounds a whole call (every attempt, the backoff and the body):
+httpx's ``timeout_s`` is per socket read, so a server that sends its headers and then
+dribbles the body a byte at a time would never time out on it alone. With a deadline the
+attempt runs on a worker thread that reads the body in chunks; the caller waits until the
+deadline at most, and the abandoned worker stops at its next chunk or read timeout.
 """
 
 from __future__ import annotations
@@ -36,6 +42,9 @@ class VlmConfig:
     )
     retries: int = 1  # extra attempts on connection errors, timeouts and 5xx
     backoff_s: float = 0.5  # wait before a retry, doubled each time
+    # Wall-clock bound on one call, retries and a slowly dribbled body included; None: only
+    # timeout_s per read. The live predictor sets a few seconds: a late answer is stale.
+    deadline_s: float | None = None
 
     def __post_init__(self) -> None:
         if not self.base_url.startswith(("http://", "https://")):
@@ -50,6 +59,8 @@ class VlmConfig:
             raise ValueError(f"max_tokens must be positive, got {self.max_tokens}")
         if self.timeout_s <= 0:
             raise ValueError(f"timeout_s must be positive, got {self.timeout_s}")
+        if self.deadline_s is not None and self.deadline_s <= 0:
+            raise ValueError(f"deadline_s must be positive, got {self.deadline_s}")
         if self.retries < 0 or self.backoff_s < 0:
             raise ValueError(
                 f"retries and backoff_s must be >= 0, got {self.retries}, {self.backoff_s}"
@@ -57,8 +68,15 @@ class VlmConfig:
 
     @classmethod
     def for_reflector(cls, **overrides: Any) -> VlmConfig:
-        """Defaults for the reflector: thinking on, a long answer, minutes per call."""
-        base = cls(max_tokens=32768, timeout_s=900.0, use_json_schema=False, enable_thinking=True)
+        """Defaults for the reflector: thinking on, a long answer, minutes per call (at most
+        half an hour, however the server dribbles its answer)."""
+        base = cls(
+            max_tokens=32768,
+            timeout_s=900.0,
+            deadline_s=1800.0,
+            use_json_schema=False,
+            enable_thinking=True,
+        )
         return replace(base, **overrides)
 
 
@@ -162,6 +180,8 @@ class ChatClient:
     ) -> ChatReply:
         """One chat completion; never raises. A 'length' finish is an error ('truncated')."""
         start = self._clock()
+        limit = self.config.deadline_s
+        deadline = None if limit is None else time.monotonic() + limit
         body = self.body(messages, schema)
         attempts = 0
         retries_left = self.config.retries
@@ -169,12 +189,14 @@ class ChatClient:
         fell_back = False
         while True:
             attempts += 1
-            reply, retryable = self._attempt(body)
+            reply, retryable = self._bounded(body, deadline)
             if reply.status == 400 and "response_format" in body:
                 # Perhaps the server rejects structured output: ask again without it.
                 body = {k: v for k, v in body.items() if k != "response_format"}
                 fell_back = True
                 continue
+            if deadline is not None and time.monotonic() + delay >= deadline:
+                retryable = False  # no time left for another attempt
             if retryable and retries_left > 0:
                 retries_left -= 1
                 self._sleep(delay)
@@ -189,10 +211,41 @@ class ChatClient:
         self.stats.record(reply, attempts)
         return reply
 
-    def _attempt(self, body: dict[str, Any]) -> tuple[ChatReply, bool]:
+    def _bounded(self, body: dict[str, Any], deadline: float | None) -> tuple[ChatReply, bool]:
+        """``_attempt``, given up at ``deadline`` (time.monotonic) however the server answers."""
+        if deadline is None:
+            return self._attempt(body)
+        left = deadline - time.monotonic()
+        late = ChatReply(
+            error=f"timeout: no complete answer within the {self.config.deadline_s} s deadline"
+        )
+        if left <= 0:
+            return late, False
+        out: list[tuple[ChatReply, bool]] = []
+        cancel = threading.Event()
+        worker = threading.Thread(
+            target=lambda: out.append(
+                self._attempt(body, cancel, min(left, self.config.timeout_s))
+            ),
+            name="vlm-request",
+            daemon=True,
+        )
+        worker.start()
+        worker.join(left)
+        if not out:
+            cancel.set()  # the worker drops the response at its next chunk or read timeout
+            return late, False
+        return out[0]
+
+    def _attempt(
+        self,
+        body: dict[str, Any],
+        cancel: threading.Event | None = None,
+        timeout_s: float | None = None,
+    ) -> tuple[ChatReply, bool]:
         """(reply, whether a retry may help)."""
         try:
-            resp = self._http.post("/chat/completions", json=body)
+            resp = self._post(body, cancel, timeout_s)
         except httpx.TimeoutException as exc:
             return ChatReply(
                 error=f"timeout: no answer within {self.config.timeout_s} s ({type(exc).__name__})"
@@ -208,6 +261,27 @@ class ChatClient:
             err = f"bad_request: HTTP {resp.status_code}: {resp.text[:200]}"
             return ChatReply(error=err, status=resp.status_code), False
         return replace(_reply_from(resp), status=resp.status_code), False
+
+    def _post(
+        self, body: dict[str, Any], cancel: threading.Event | None, timeout_s: float | None
+    ) -> httpx.Response:
+        """POST the request; the body read in chunks when ``cancel`` may end it early."""
+        if cancel is None:
+            return self._http.post("/chat/completions", json=body)
+        with self._http.stream(
+            "POST", "/chat/completions", json=body, timeout=httpx.Timeout(timeout_s)
+        ) as resp:
+            chunks = []
+            for chunk in resp.iter_bytes():
+                if cancel.is_set():
+                    raise httpx.ReadTimeout("past the call's deadline", request=resp.request)
+                chunks.append(chunk)
+            return httpx.Response(
+                resp.status_code,
+                headers=resp.headers,
+                content=b"".join(chunks),
+                request=resp.request,
+            )
 
 
 def _reply_from(resp: httpx.Response) -> ChatReply:
