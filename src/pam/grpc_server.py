@@ -17,7 +17,7 @@ from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
 from pam.address import split_addr
-from pam.bus.service import stop_on_signals
+from pam.bus.service import stop_on_signals, wait_for_stop
 
 
 class GrpcServer:
@@ -93,7 +93,7 @@ def run_until_stopped(
         server = make_server().start()
         try:
             print(banner(server), file=out, flush=True)
-            stop.wait()
+            wait_for_stop(stop)
             print(f"{name} service stopping", file=out, flush=True)
         finally:
             server.stop()

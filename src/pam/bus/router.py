@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pam.bus.service import stop_on_signals
+from pam.bus.service import stop_on_signals, wait_for_stop
 from pam.bus.session import ZenohConfig, open_session
 
 
@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = ZenohConfig(mode="router", listen=tuple(args.listen), lease_ms=args.lease_ms)
     with stop_on_signals() as stop, open_session(cfg):
         print(f"zenoh router listening on {', '.join(args.listen)}", flush=True)
-        stop.wait()
+        wait_for_stop(stop)
     return 0
 
 

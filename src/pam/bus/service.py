@@ -3,7 +3,8 @@
 ``add_zenoh_arguments`` / ``zenoh_config_from_args`` give every ``pam serve NAME`` the same
 ``--robot``, ``--zenoh-mode``, ``--zenoh-connect``, ``--zenoh-listen``, ``--zenoh-config``
 and ``--zenoh-lease-ms`` flags. ``stop_on_signals`` turns SIGTERM/SIGINT into an Event the
-service loop waits on (no work in the signal handler).
+service loop waits on (no work in the signal handler); ``wait_for_stop`` is how a main
+thread with nothing else to do waits on it.
 """
 
 from __future__ import annotations
@@ -74,6 +75,19 @@ def stop_on_signals() -> Iterator[threading.Event]:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+# A signal sent to the process may be delivered to any of its threads (gRPC's and Zenoh's
+# native threads included); Python then runs the handler only once the main thread executes
+# bytecode again. A main thread asleep in Event.wait() without a timeout never does, so the
+# SIGTERM would be ignored: wake up this often to let the handler run.
+SIGNAL_POLL_S = 0.2
+
+
+def wait_for_stop(stop: threading.Event) -> None:
+    """Block the main thread until ``stop`` is set, acting on signals within SIGNAL_POLL_S."""
+    while not stop.wait(SIGNAL_POLL_S):
+        pass
 
 
 def declare_health(session: zenoh.Session, robot: str, service: str) -> zenoh.LivelinessToken:
