@@ -23,6 +23,7 @@ def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
         vlm_url=args.vlm_url,
         vlm_model=args.vlm_model,
         vlm_api_key=args.vlm_api_key,
+        vlm_deadline_s=args.vlm_deadline,
         unhealthy_after=args.unhealthy_after,
         max_ticks=args.max_ticks,
         zenoh=zenoh_config_from_args(args),
@@ -67,6 +68,13 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--vlm-url", default="http://127.0.0.1:8000/v1")
     p.add_argument("--vlm-model", default="Qwen/Qwen3.5-27B-FP8")
     p.add_argument("--vlm-api-key", default="")
+    p.add_argument(
+        "--vlm-deadline",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="give up a VLM call after S seconds, however the server answers (default %(default)s)",
+    )
     p.add_argument(
         "--unhealthy-after",
         type=int,

@@ -19,6 +19,9 @@ class PredictorServiceConfig:
     vlm_url: str = "http://127.0.0.1:8000/v1"
     vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
     vlm_api_key: str = ""
+    # Bound on one VLM call, however the server answers (a stalled or dribbling body); a
+    # decision later than this is stale anyway, and the ticks it took are skipped.
+    vlm_deadline_s: float = 10.0
     unhealthy_after: int = 5  # consecutive backend errors before the liveliness token is withdrawn
     max_ticks: int | None = None  # stop after this many ticks (tests, CI)
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
@@ -29,7 +32,12 @@ class PredictorServiceConfig:
         if self.backend == "vlm":  # the server's settings, checked before anything starts
             from pam.vlm.chat import VlmConfig
 
-            VlmConfig(base_url=self.vlm_url, model=self.vlm_model, api_key=self.vlm_api_key)
+            VlmConfig(
+                base_url=self.vlm_url,
+                model=self.vlm_model,
+                api_key=self.vlm_api_key,
+                deadline_s=self.vlm_deadline_s,
+            )
         for name in ("memory_addr", "executor_addr"):
             addr = getattr(self, name)
             if addr is not None and (":" not in addr or not addr.rsplit(":", 1)[1].isdigit()):

@@ -6,6 +6,12 @@ the executor over gRPC, and publishes every decision. When the backend keeps fai
 (a VLM server down or slow) it keeps answering NO_ACT and withdraws its liveliness token
 until the backend recovers; when the memory or executor service is down it keeps going
 and reconnects.
+
+Latest window first: it decides one tick at a time (one backend request in flight) and,
+when the backend is slower than the clock, goes on to the newest due tick and skips the
+stale ones (``LatestTick``); each decision carries how many it skipped (``dropped_ticks``)
+and when it was made (``decided_at_s``), and the log says so. A VLM call is bounded by
+``vlm_deadline_s`` however the server answers.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish, subscribe
 from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
 from pam.perception import wire
-from pam.predictor.loop import DecisionRecord, PredictorLoop
+from pam.predictor.loop import DecisionRecord, LatestTick, PredictorLoop
 from pam.predictor.window import TickInputs
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, decision_pb2, perception_pb2
@@ -38,7 +44,11 @@ class PredictorService:
         self.clock = RemoteClock()
         self.memory_version = ""
         self.ticks = 0
+        self.dropped_ticks = 0  # stale ticks skipped since the service started
+        self.schedule = LatestTick()
         self._day = 0
+        self._day_ticks = 0
+        self._warned_at = -1e9  # when the last "behind the clock" warning was logged (wall)
         self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
 
@@ -51,7 +61,12 @@ class PredictorService:
             return VlmPredictor(
                 self.catalog,
                 None,
-                VlmConfig(base_url=c.vlm_url, model=c.vlm_model, api_key=c.vlm_api_key),
+                VlmConfig(
+                    base_url=c.vlm_url,
+                    model=c.vlm_model,
+                    api_key=c.vlm_api_key,
+                    deadline_s=c.vlm_deadline_s,
+                ),
             )
         from pam.predictor.embedded import EmbeddedPredictor
 
@@ -124,6 +139,8 @@ class PredictorService:
             memory_version=self.memory_version,
             dispatched=record.dispatched,
             veto=record.veto or "",
+            dropped_ticks=record.dropped_ticks,
+            decided_at_s=self.clock.now(),
         )
         publish(session, keys.DECISION.key(self.config.robot), msg)
 
@@ -181,21 +198,32 @@ class PredictorService:
         return 0
 
     def _tick_loop(self, loop: PredictorLoop, session) -> None:
-        next_t: float | None = None
+        try:
+            self._run_ticks(loop, session)
+        finally:
+            self._day_summary()
+
+    def _run_ticks(self, loop: PredictorLoop, session) -> None:
         while not self.stop.is_set():
             if not self.clock.wait_synced(0.1):
                 continue
             day, now = self.clock.day, self.clock.now()
             if day != self._day:  # a new day: start over
-                self._day, next_t = day, float(int(now))
+                self._day_summary()
+                self._day, self._day_ticks = day, 0
+                self.schedule.start(now)
                 self.predictor.reset()
                 self.inputs.clear()
-            if next_t is None or now < next_t:
+            due = self.schedule.due(now)
+            if due is None:
                 time.sleep(0.005)
                 continue
-            loop.tick(next_t)
-            next_t += 1.0
+            t, skipped = due
+            if skipped:
+                self._behind(t, skipped)
+            loop.tick(t, dropped_ticks=skipped)
             self.ticks += 1
+            self._day_ticks += 1
             if self.config.max_ticks and self.ticks >= self.config.max_ticks:
                 return
             failing = loop.consecutive_errors >= self.config.unhealthy_after
@@ -205,3 +233,27 @@ class PredictorService:
                 self._token = None
             elif not failing and self._token is None:
                 self._token = declare_health(session, self.config.robot, "predictor")
+
+    def _behind(self, t: float, skipped: int) -> None:
+        """Count skipped ticks; say so at most every 10 s (wall), with the day's total."""
+        self.dropped_ticks += skipped
+        wall = time.monotonic()
+        if wall - self._warned_at >= 10.0:
+            self._warned_at = wall
+            log.warning(
+                "day %d: the backend is slower than the clock: skipped %d stale tick(s) to "
+                "decide t=%g (%d skipped today)",
+                self._day,
+                skipped,
+                t,
+                self.schedule.dropped,
+            )
+
+    def _day_summary(self) -> None:
+        if self._day and self._day_ticks:
+            print(
+                f"predictor day {self._day}: {self._day_ticks} decisions, "
+                f"{self.schedule.dropped} stale ticks skipped",
+                flush=True,
+            )
+            self._day_ticks = 0

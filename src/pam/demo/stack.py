@@ -85,6 +85,7 @@ def score_day(day_dir: Path, decisions: dict[int, decision_pb2.Decision]) -> dic
         "first_fire_delay_s": mean_delay(fires),
         "decisions": len(decisions),
         "dispatched": sum(d.dispatched for d in decisions.values()),
+        "stale_ticks_skipped": sum(d.dropped_ticks for d in decisions.values()),
         "robot_tasks_done": len(robot),
         "person_undid": len(undone),
         "frames": len(truth),

@@ -8,10 +8,16 @@ predictor``) feeds it from Zenoh; tests feed it by hand.
 
 An executor that is down makes dispatch fail visibly (the decision says so) and the loop
 backs off instead of piling tasks up; a task is never dispatched again while it runs.
+
+``LatestTick`` says which tick to decide next on a running clock: the newest one due. A
+backend slower than the clock (a VLM server taking 1 s per answer at rate 2) would
+otherwise fall behind for good, deciding ever staler windows whose frames have left the
+buffer; the skipped ticks are counted and carried by the next decision.
 """
 
 from __future__ import annotations
 
+import math
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -46,6 +52,37 @@ class DecisionRecord:
     fsm_state: str | None
     dispatched: bool
     veto: str | None
+    dropped_ticks: int = 0  # stale ticks skipped just before this one (a slow backend)
+
+
+class LatestTick:
+    """The tick to decide next: the newest one due on a ``period_s`` grid, never a stale one.
+
+    ``start(now)`` begins a day's grid at the whole period before ``now``; ``due(now)``
+    returns ``(t, skipped)`` once ``now`` reached the next tick (``t`` the newest due tick,
+    ``skipped`` how many older due ticks it jumps over), else None. One caller deciding one
+    tick at a time keeps one request in flight.
+    """
+
+    def __init__(self, period_s: float = 1.0) -> None:
+        if period_s <= 0:
+            raise ValueError(f"period_s must be positive, got {period_s}")
+        self.period_s = period_s
+        self.next_t: float | None = None
+        self.dropped = 0  # skipped since start() (the day's)
+
+    def start(self, now: float) -> None:
+        self.next_t = math.floor(now / self.period_s) * self.period_s
+        self.dropped = 0
+
+    def due(self, now: float) -> tuple[float, int] | None:
+        if self.next_t is None or now < self.next_t:
+            return None
+        skipped = math.floor((now - self.next_t) / self.period_s + 1e-9)
+        t = self.next_t + skipped * self.period_s
+        self.next_t = t + self.period_s
+        self.dropped += skipped
+        return t, skipped
 
 
 class PredictorLoop:
@@ -93,7 +130,9 @@ class PredictorLoop:
             action = self.catalog[index].action
             self.inputs.add_outcome(RobotOutcome(self._now, index, action, outcome, reason))
 
-    def tick(self, t: float) -> DecisionRecord:
+    def tick(self, t: float, *, dropped_ticks: int = 0) -> DecisionRecord:
+        """Decide the window ending at ``t``; ``dropped_ticks`` (the stale ticks the caller
+        skipped to get here) goes into the record."""
         self._now = t
         decision = decide(
             self.predictor, self.safety, self.inputs.window(t), running_task=self._running
@@ -121,6 +160,7 @@ class PredictorLoop:
             fsm_state=decision.fsm_state,
             dispatched=dispatched,
             veto=veto,
+            dropped_ticks=dropped_ticks,
         )
         if self.on_decision:
             self.on_decision(record)

@@ -7,7 +7,7 @@ from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 DESCRIPTOR: _descriptor.FileDescriptor
 
 class Decision(_message.Message):
-    __slots__ = ("time", "observation", "reasoning", "task_index", "action", "error", "fsm_state", "memory_version", "dispatched", "veto")
+    __slots__ = ("time", "observation", "reasoning", "task_index", "action", "error", "fsm_state", "memory_version", "dispatched", "veto", "dropped_ticks", "decided_at_s")
     TIME_FIELD_NUMBER: _ClassVar[int]
     OBSERVATION_FIELD_NUMBER: _ClassVar[int]
     REASONING_FIELD_NUMBER: _ClassVar[int]
@@ -18,6 +18,8 @@ class Decision(_message.Message):
     MEMORY_VERSION_FIELD_NUMBER: _ClassVar[int]
     DISPATCHED_FIELD_NUMBER: _ClassVar[int]
     VETO_FIELD_NUMBER: _ClassVar[int]
+    DROPPED_TICKS_FIELD_NUMBER: _ClassVar[int]
+    DECIDED_AT_S_FIELD_NUMBER: _ClassVar[int]
     time: _common_pb2.SimTime
     observation: str
     reasoning: str
@@ -28,7 +30,9 @@ class Decision(_message.Message):
     memory_version: str
     dispatched: bool
     veto: str
-    def __init__(self, time: _Optional[_Union[_common_pb2.SimTime, _Mapping]] = ..., observation: _Optional[str] = ..., reasoning: _Optional[str] = ..., task_index: _Optional[int] = ..., action: _Optional[str] = ..., error: _Optional[str] = ..., fsm_state: _Optional[str] = ..., memory_version: _Optional[str] = ..., dispatched: _Optional[bool] = ..., veto: _Optional[str] = ...) -> None: ...
+    dropped_ticks: int
+    decided_at_s: float
+    def __init__(self, time: _Optional[_Union[_common_pb2.SimTime, _Mapping]] = ..., observation: _Optional[str] = ..., reasoning: _Optional[str] = ..., task_index: _Optional[int] = ..., action: _Optional[str] = ..., error: _Optional[str] = ..., fsm_state: _Optional[str] = ..., memory_version: _Optional[str] = ..., dispatched: _Optional[bool] = ..., veto: _Optional[str] = ..., dropped_ticks: _Optional[int] = ..., decided_at_s: _Optional[float] = ...) -> None: ...
 
 class DayEnd(_message.Message):
     __slots__ = ("time", "recording_dir", "feedback")
