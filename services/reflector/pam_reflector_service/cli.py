@@ -27,6 +27,7 @@ def config_from_args(args: argparse.Namespace) -> ReflectorServiceConfig:
         max_days=args.max_days,
         zenoh=zenoh_config_from_args(args),
         days_from=args.days_from,
+        join_wait_s=args.join_wait,
     )
 
 
@@ -43,8 +44,9 @@ def register(services: argparse._SubParsersAction) -> None:
         help="rewrites the memory at the end of each day",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.fill(
-            "Wait for a finished day (the camera's recording, pam/<robot>/camera/day_recorded; or "
-            "robot_sim's pam/<robot>/day/end with --days-from robot_sim); reflect on what was "
+            "Wait for a finished day (the camera's recording, pam/<robot>/camera/day_recorded, "
+            "joined with robot_sim's pam/<robot>/day/end; or day/end alone with --days-from "
+            "robot_sim); reflect on what was "
             "perceived that day (with the day's "
             "dispatched decisions and the person's feedback) and write the new memory version "
             "through the memory service, author 'reflector'."
@@ -77,6 +79,15 @@ def register(services: argparse._SubParsersAction) -> None:
         default="camera",
         help="which finished days to reflect on: the camera's recordings (default) or "
         "robot_sim's day folders (no frames: embedded backend only)",
+    )
+    p.add_argument(
+        "--join-wait",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="with --days-from camera: how long to wait for a day's other end-of-day message "
+        "(robot_sim's day/end or the camera's recording) before reflecting without it "
+        "(default %(default)s)",
     )
     add_zenoh_arguments(p)
     p.set_defaults(

@@ -27,6 +27,9 @@ class ReflectorServiceConfig:
     # day folders, announced with DayEnd: no frames). Either way only the perceived part
     # of the folder is read, never its truth/.
     days_from: str = "camera"
+    # With days_from 'camera': how long to wait for the other end-of-day message (day/end or
+    # the camera's recording) once one came, before reflecting with what there is.
+    join_wait_s: float = 30.0
 
     def __post_init__(self) -> None:
         if ":" not in self.memory_addr or not self.memory_addr.rsplit(":", 1)[1].isdigit():
@@ -43,5 +46,7 @@ class ReflectorServiceConfig:
             )
         if self.days_from not in ("camera", "robot_sim"):
             raise ValueError(f"days_from must be 'camera' or 'robot_sim', got {self.days_from!r}")
+        if self.join_wait_s < 0:
+            raise ValueError(f"join_wait_s must be >= 0, got {self.join_wait_s}")
         if self.max_days is not None and self.max_days < 1:
             raise ValueError(f"max_days must be at least 1, got {self.max_days}")

@@ -1,8 +1,13 @@
 """The reflector service: when a day ends, rewrite the memory from that day.
 
-It listens for the camera's finished recordings (``camera/day_recorded``; or robot_sim's
-``DayEnd`` with ``--days-from robot_sim``), collects the day's dispatched decisions from the
-predictor's stream, and then runs the same reflector the evaluation uses on what was
+It listens for the end of each day twice over: robot_sim's ``day/end`` (the day number and
+the person's feedback; its folder has no frames) and the camera's ``camera/day_recorded``
+(the folder it recorded: frames, perceived events and scene states). ``DayJoin`` pairs them
+by day in whichever order they come and waits ``join_wait_s`` for a missing one; the day is
+reflected on the camera's folder, or, with the embedded backend and no recording, on
+robot_sim's (events only); never on a folder without frames with the vlm backend. With
+``--days-from robot_sim`` only ``day/end`` is read. It collects the day's dispatched
+decisions from the predictor's stream, and then runs the same reflector the evaluation uses on what was
 perceived that day (``Day.observation``: the recording's events, scene states and frames,
 and the robot's own dispatches; never a ground truth) and what the person said about the
 day: the feedback entries the memory service keeps for that day (``pam feedback``), after
@@ -15,7 +20,6 @@ down) stays queued and is retried, so no day is lost.
 from __future__ import annotations
 
 import logging
-import queue
 import threading
 from pathlib import Path
 
@@ -30,6 +34,7 @@ from pam.perception import RobotOutcome
 from pam.sim.routine import load_routine
 from pam.v1 import decision_pb2
 from pam_reflector_service.config import ReflectorServiceConfig
+from pam_reflector_service.days import DayJoin, FinishedDay
 
 log = logging.getLogger("pam.reflector")
 
@@ -39,7 +44,8 @@ class ReflectorService:
         self.config = config
         self.stop = stop
         self.catalog = load_routine(config.routine).catalog
-        self.days: queue.Queue[decision_pb2.DayEnd] = queue.Queue()
+        camera = config.days_from == "camera"
+        self.days = DayJoin(config.join_wait_s if camera else 0.0)
         self._decisions: dict[int, list[tuple[float, int]]] = {}
         self._lock = threading.Lock()
         self.reflected = 0
@@ -75,6 +81,14 @@ class ReflectorService:
         except DayFormatError as exc:
             log.error(
                 "day %d: cannot reflect on %s: %s (skipped)", end.time.day, end.recording_dir, exc
+            )
+            return True
+        if c.backend == "vlm" and not day.frame_paths():
+            log.error(
+                "day %d: %s has no frames, and the vlm backend reflects on frames: not "
+                "reflected (record the day with the camera service, robot_sim rendering)",
+                end.time.day,
+                end.recording_dir,
             )
             return True
         with self._lock:
@@ -146,10 +160,44 @@ class ReflectorService:
         texts = [end.feedback] if end.feedback.strip() else []
         return "\n".join(texts + [e.text for e in entries])
 
-    def _days_key(self) -> str:
-        if self.config.days_from == "camera":
-            return CAMERA_DAY_RECORDED.key(self.config.robot)
-        return keys.DAY_END.key(self.config.robot)
+    def folder_for(self, finished: FinishedDay) -> decision_pb2.DayEnd | None:
+        """The DayEnd to reflect ``finished`` on, or None (logged) when there is no folder
+        this backend can use."""
+        n, c = finished.day, self.config
+        if c.days_from == "robot_sim":
+            if not finished.sim_dir:
+                log.warning("day %d ended without a recording folder; nothing to reflect on", n)
+                return None
+            return finished.as_day_end(finished.sim_dir)
+        wait = f"{self.days.wait_s:g} s"
+        if finished.recording_dir:
+            if finished.missing:
+                log.warning(
+                    "day %d: no day/end within %s of the camera's recording; reflecting on the "
+                    "recording with the feedback it carries",
+                    n,
+                    wait,
+                )
+            return finished.as_day_end(finished.recording_dir)
+        if c.backend == "vlm":
+            log.error(
+                "day %d: no camera recording within %s of day/end, and the vlm backend "
+                "reflects on frames (robot_sim's folder has none): not reflected",
+                n,
+                wait,
+            )
+            return None
+        if not finished.sim_dir:
+            log.warning("day %d: no camera recording and no folder in day/end; not reflected", n)
+            return None
+        log.warning(
+            "day %d: no camera recording within %s of day/end; reflecting on robot_sim's "
+            "folder %s (its perceived events, no frames)",
+            n,
+            wait,
+            finished.sim_dir,
+        )
+        return finished.as_day_end(finished.sim_dir)
 
     def run(self) -> int:
         c = self.config
@@ -158,31 +206,40 @@ class ReflectorService:
                 subscribe(
                     session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
                 ),
-                subscribe(session, self._days_key(), decision_pb2.DayEnd, self.days.put),
+                subscribe(session, keys.DAY_END.key(c.robot), decision_pb2.DayEnd, self.days.end),
             ]
+            if c.days_from == "camera":
+                subs.append(
+                    subscribe(
+                        session,
+                        CAMERA_DAY_RECORDED.key(c.robot),
+                        decision_pb2.DayEnd,
+                        self.days.recorded,
+                    )
+                )
             token = declare_health(session, c.robot, "reflector")
             print(
                 f"reflector service running for robot {c.robot!r} ({c.backend}, {c.kind})",
                 flush=True,
             )
             try:
-                while not self.stop.is_set():
-                    try:
-                        end = self.days.get(timeout=0.2)
-                    except queue.Empty:
-                        continue
-                    if not end.recording_dir:
-                        log.warning(
-                            "day %d ended without a recording folder; nothing to reflect on",
-                            end.time.day,
-                        )
-                        continue
-                    while not self.reflect_day(end) and not self.stop.wait(1.0):
-                        pass
-                    if c.max_days and self.reflected >= c.max_days:
-                        break
+                self._serve_days()
             finally:
                 token.undeclare()
                 for s in subs:
                     s.undeclare()
         return 0
+
+    def _serve_days(self) -> None:
+        c = self.config
+        while not self.stop.wait(0.2):
+            for n, which in self.days.take_late():
+                log.warning("day %d: a %s came after the day was handled; ignored", n, which)
+            for finished in self.days.ready():
+                end = self.folder_for(finished)
+                if end is None:
+                    continue
+                while not self.reflect_day(end) and not self.stop.wait(1.0):
+                    pass
+                if c.max_days and self.reflected >= c.max_days:
+                    return
