@@ -5,6 +5,7 @@ memory service. Waits on events and files, never on fixed sleeps.
 """
 
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -13,10 +14,11 @@ from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
 from pam.day import load_day
 from pam.demo.stack import DecisionLog, DemoConfig, Stack
-from pam.memory import load
+from pam.memory import load, to_dict
 from pam.memory.client import RemoteMemoryStore
-from pam.memory.store import MemoryKey
+from pam.memory.store import MemoryKey, NotFound
 from pam.v1 import decision_pb2
+from tests.fakes.openai_stub import OpenAIStub, Reply
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "memories" / "fsm_day5.yaml"
 pytestmark = pytest.mark.slow
@@ -100,3 +102,65 @@ def test_services_killed_mid_day_come_back(stack):
     assert [v.version for v in history] == list(range(1, len(history) + 1))  # no version lost
     assert history[0].reason == "initial memory"
     store.close()
+
+
+def _vlm_server(request) -> Reply:
+    """The model behind both System 2 services: a prediction for the predictor's ticks, and
+    for the reflector's thinking calls a valid memory (day 1's, then day 5's)."""
+    if (request.body.get("chat_template_kwargs") or {}).get("enable_thinking"):
+        text = request.user_text
+        day = int(text.split(".", 1)[0].removeprefix("Day ")) if text.startswith("Day ") else 0
+        memory = load(EXAMPLE.with_name("fsm_day1.yaml" if day == 1 else "fsm_day5.yaml"))
+        return Reply.json(to_dict(memory), reasoning=f"day {day}")
+    return Reply.json({"observation": "o", "reasoning": "r", "task_index": -1})
+
+
+def test_the_vlm_backend_reflects_on_each_days_camera_recording(tmp_path):
+    """Predictor and reflector on the vlm backend against the OpenAI stub: each short day
+    the camera records frames and the reflector writes a new version from that recording."""
+    with OpenAIStub(model="m", default=_vlm_server) as stub:
+        cfg = DemoConfig(out=tmp_path, days=2, rate=10.0, render="64x48", dashboard=False,
+                         max_steps=200, backend="vlm", vlm_url=stub.url, vlm_model="m")  # fmt: skip
+        s = Stack(cfg)
+        s.start()
+        try:
+            store = RemoteMemoryStore(f"127.0.0.1:{s.mport}")
+            key = MemoryKey(cfg.user, cfg.name)
+            for d in (1, 2):
+                s.run_day(d)
+                reflected = partial(_has_version, store, key, f"reflection after day {d}")
+                assert wait_until(reflected, 60), (s.logs / "reflector.log").read_text()
+            history = store.history(key)
+            store.close()
+        finally:
+            codes = s.stop()
+        assert all(c == 0 for n, c in codes.items() if n != "router"), codes
+        assert stub.problems == []
+        reflections = [
+            r for r in stub.requests if r.body["chat_template_kwargs"]["enable_thinking"]
+        ]
+        ticks = [r for r in stub.requests if not r.body["chat_template_kwargs"]["enable_thinking"]]
+    assert [(v.version, v.reason) for v in history] == [
+        (1, "reflection after day 1"),
+        (2, "reflection after day 2"),
+    ]
+    assert [r.user_text.split(".", 1)[0] for r in reflections] == ["Day 1", "Day 2"]
+    assert all(len(r.images) >= 10 for r in reflections)  # the camera's frames, not none
+    assert ticks and all(len(r.images) >= 1 for r in ticks)
+    for d in (1, 2):  # the recording the reflector read
+        rec = load_day(tmp_path / "recordings" / f"day_{d:02d}", check_frames=True)
+        assert rec.meta["source"] == "recording" and rec.frame_paths()
+    log = (tmp_path / "logs" / "reflector.log").read_text()
+    assert "no_frames" not in log and "not reflected" not in log
+
+
+def _has_version(store: RemoteMemoryStore, key: MemoryKey, reason: str) -> bool:
+    try:
+        return any(v.reason == reason for v in store.history(key))
+    except NotFound:
+        return False
+
+
+def test_a_vlm_stack_without_frames_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="backend 'vlm' sees frames: robot_sim must render"):
+        DemoConfig(out=tmp_path, render=None, backend="vlm")

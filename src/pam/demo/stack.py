@@ -2,7 +2,7 @@
 
 Processes (all real ``pam serve NAME`` commands, Zenoh peers on loopback through one router,
 a SQLite memory): router, memory, executor (acting on robot_sim's world), camera (recording
-each day), predictor (embedded backend, following the memory), reflector, dashboard (a rerun
+each day), predictor (embedded backend, or vlm, following the memory), reflector, dashboard (a rerun
 recording), and robot_sim, started once per day. Day 1 starts with no memory (zero-shot); the
 reflector writes one after each day and the predictor follows it. After each day the demo
 scores the predictor's decisions against that day's labels and prints the row.
@@ -41,6 +41,15 @@ class DemoConfig:
     max_steps: int | None = None  # cut each day short after this many simulation ticks (tests)
     initial_memory: Path | None = None  # a memory file to start day 1 with (default: none)
     perception: str = "realistic"  # what robot_sim puts on the bus: 'realistic' noise or 'perfect'
+    backend: str = "embedded"  # System 2's backend for the predictor and the reflector, or 'vlm'
+    vlm_url: str = "http://127.0.0.1:8000/v1"  # the OpenAI-compatible server (backend 'vlm')
+    vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
+
+    def __post_init__(self) -> None:
+        if self.backend not in ("embedded", "vlm"):
+            raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.backend == "vlm" and self.render is None:
+            raise ValueError("backend 'vlm' sees frames: robot_sim must render (render=None)")
 
 
 class DecisionLog:
@@ -107,6 +116,13 @@ class Stack:
     def zargs(self) -> list[str]:
         return ["--zenoh-connect", self.router_ep, "--robot", "demo"]
 
+    def backend_args(self) -> list[str]:
+        """System 2's backend flags (the predictor's and the reflector's are the same)."""
+        c = self.cfg
+        if c.backend == "embedded":
+            return []
+        return ["--backend", c.backend, "--vlm-url", c.vlm_url, "--vlm-model", c.vlm_model]
+
     def start(self) -> None:
         c, L = self.cfg, self.logs
         maddr, eaddr = f"127.0.0.1:{self.mport}", f"127.0.0.1:{self.eport}"
@@ -131,8 +147,8 @@ class Stack:
         services = [
             Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
-            Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.zargs()), L / "predictor.log", "running"),
-            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.zargs()), L / "reflector.log", "running"),
+            Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.zargs()), L / "predictor.log", "running"),
+            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
         ]  # fmt: skip
         if c.dashboard:
             services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
