@@ -10,6 +10,7 @@ from typing import Any, Literal
 
 from pam.memory.catalog import TaskCatalog
 from pam.memory.model import Memory
+from pam.predictor.gate import GateConfig, GatedPredictor
 from pam.predictor.prediction import TaskPredictor
 from pam.vlm.chat import VlmConfig
 
@@ -27,6 +28,7 @@ def make_predictor(
     baseline: Baseline | None = None,
     vlm: VlmConfig | None = None,
     embedder: Any = None,
+    gate: GateConfig | None = None,
 ) -> TaskPredictor:
     """A ``TaskPredictor`` for ``catalog``.
 
@@ -34,8 +36,22 @@ def make_predictor(
     (the backend with no memory), ``event_driven`` (the backend asked only on a scene
     change) or ``lit`` (object-progress tracking, no model at all). ``vlm`` configures the
     ``vlm`` backend (required for it); ``embedder`` shares one sentence-embedding model
-    between several embedded predictors.
+    between several embedded predictors. ``gate`` puts the predictor behind a
+    ``GatedPredictor`` (``pam.predictor.gate``): the model is asked only on ticks with news.
     """
+    made = _make(catalog, memory, backend=backend, baseline=baseline, vlm=vlm, embedder=embedder)
+    return made if gate is None else GatedPredictor(made, gate)
+
+
+def _make(
+    catalog: TaskCatalog,
+    memory: Memory | None,
+    *,
+    backend: Backend,
+    baseline: Baseline | None,
+    vlm: VlmConfig | None,
+    embedder: Any,
+) -> TaskPredictor:
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {', '.join(BACKENDS)}")
     if baseline is not None and baseline not in BASELINES:
