@@ -25,6 +25,7 @@ def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
         vlm_api_key=args.vlm_api_key,
         unhealthy_after=args.unhealthy_after,
         max_ticks=args.max_ticks,
+        gate=args.gate,
         zenoh=zenoh_config_from_args(args),
     )
 
@@ -73,6 +74,11 @@ def register(services: argparse._SubParsersAction) -> None:
         default=5,
         metavar="N",
         help="errors in a row before reporting unhealthy",
+    )
+    p.add_argument(
+        "--gate",
+        action="store_true",
+        help="ask the backend only on ticks that bring something new (pam.predictor.gate)",
     )
     p.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks (tests)")
     add_zenoh_arguments(p)

@@ -21,6 +21,7 @@ class PredictorServiceConfig:
     vlm_api_key: str = ""
     unhealthy_after: int = 5  # consecutive backend errors before the liveliness token is withdrawn
     max_ticks: int | None = None  # stop after this many ticks (tests, CI)
+    gate: bool = False  # ask the backend only on ticks with news (pam.predictor.gate)
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
 
     def __post_init__(self) -> None:

@@ -41,6 +41,10 @@ class PredictorService:
         self._day = 0
         self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
+        if config.gate:
+            from pam.predictor.gate import GatedPredictor
+
+            self.predictor = GatedPredictor(self.predictor)
 
     def _make_predictor(self):
         if self.config.backend == "vlm":

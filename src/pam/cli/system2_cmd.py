@@ -46,6 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a memory-free baseline instead",
     )
     p.add_argument("--out", type=Path, required=True, help="output .jsonl")
+    p.add_argument(
+        "--gate",
+        action="store_true",
+        help="ask the model only on ticks that bring something new, repeat its last "
+        "decision otherwise (pam.predictor.gate); prints the model calls",
+    )
     _vlm_args(p)
     p.set_defaults(func=predict)
 
@@ -99,6 +105,7 @@ def _vlm_config(args, reflector: bool = False):
 
 def predict(args: argparse.Namespace) -> int:
     from pam.predictor.factory import make_predictor
+    from pam.predictor.gate import GateConfig
     from pam.predictor.replay import replay
 
     if args.memory and args.baseline:
@@ -114,7 +121,12 @@ def predict(args: argparse.Namespace) -> int:
         )
     catalog = day.catalog
     predictor = make_predictor(
-        catalog, memory, backend=args.backend, baseline=args.baseline, vlm=vlm
+        catalog,
+        memory,
+        backend=args.backend,
+        baseline=args.baseline,
+        vlm=vlm,
+        gate=GateConfig() if args.gate else None,
     )
     decisions = replay(predictor, day, frames=needs_frames)
     errors = fired = 0
@@ -137,7 +149,8 @@ def predict(args: argparse.Namespace) -> int:
             errors += p.error is not None
             fired += d.dispatch
     n = len(decisions)
-    print(f"{n} ticks, {fired} dispatched, {errors} errors -> {args.out}")
+    calls = f", {predictor.model_calls} model calls" if args.gate else ""
+    print(f"{n} ticks{calls}, {fired} dispatched, {errors} errors -> {args.out}")
     if args.backend == "vlm" and errors == n and n:
         print("pam: every tick failed; is the VLM server up?", file=sys.stderr)
         return EXIT_SERVER

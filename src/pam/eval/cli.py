@@ -76,6 +76,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
+        "--gate",
+        action="store_true",
+        help="ask the model only on ticks that bring something new (a new event, a change "
+        "of the perceived scene or the FSM phase, a robot outcome) and repeat its last "
+        "decision otherwise (pam.predictor.gate); model_calls counts the calls let through. "
+        "LIT and event-driven are not gated",
+    )
+    p.add_argument(
         "--backend",
         choices=("embedded", "vlm"),
         default=None,
@@ -271,6 +279,7 @@ def run(args: argparse.Namespace) -> int:
         memory_addr=args.memory_addr,
         vlm=vlm,
         closed_loop=args.closed_loop,
+        gate=args.gate,
     )
     jobs = args.jobs if args.jobs is not None else default_jobs(plan)
     out.mkdir(parents=True, exist_ok=True)  # inputs all checked: the first write
@@ -369,6 +378,7 @@ def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> in
         "change_on": args.change_on,
         "change_variant": args.variant,
         "closed_loop": args.closed_loop,
+        "gate": args.gate,
         "backend": backend,
         "vlm_model": args.vlm_model if backend == "vlm" else None,
         "noise": variants[0][1].noise.to_json(),

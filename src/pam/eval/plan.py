@@ -78,6 +78,10 @@ class EvalPlan:
     memory_addr: str | None = None
     vlm: dict[str, str] = field(default_factory=dict)  # base_url, model, api_key
     closed_loop: bool = False  # also live the main experiment's days closed loop
+    # Every model-backed condition asks its model only on ticks with news
+    # (``pam.predictor.gate``); the baselines without a model (LIT) or with their own
+    # change detector (event-driven) are left as they are.
+    gate: bool = False
 
     # -- the chains ----------------------------------------------------------------------
 
@@ -171,8 +175,9 @@ _WORKER: dict[str, Any] = {}
 
 def _backends(plan: EvalPlan):
     """This process's predictor and reflector factories (one embedding model per process)."""
+    which = (plan.backend, tuple(sorted(plan.vlm.items())), plan.gate)
     cached = _WORKER.get("backends")
-    if cached is not None and cached[0] == (plan.backend, tuple(sorted(plan.vlm.items()))):
+    if cached is not None and cached[0] == which:
         return cached[1]
     from pam.eval.runner import default_predictor
     from pam.predictor.factory import make_predictor
@@ -196,8 +201,21 @@ def _backends(plan: EvalPlan):
             return make_predictor(catalog, memory, backend="vlm", baseline=baseline, vlm=cfg)
 
         made = predictor, lambda kind, cat: make_reflector(kind, cat, backend="vlm", vlm=rcfg)
-    _WORKER["backends"] = ((plan.backend, tuple(sorted(plan.vlm.items()))), made)
+    if plan.gate:
+        made = _gated(made[0]), made[1]
+    _WORKER["backends"] = (which, made)
     return made
+
+
+def _gated(make):
+    """The predictor factory ``make`` with a gate in front of each model-backed predictor."""
+    from pam.predictor.gate import GatedPredictor
+
+    def make_gated(cond: Condition, catalog, memory):
+        made = make(cond, catalog, memory)
+        return GatedPredictor(made) if cond.predictor == "memory" else made
+
+    return make_gated
 
 
 def open_store(plan: EvalPlan):
