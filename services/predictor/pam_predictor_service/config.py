@@ -24,6 +24,7 @@ class PredictorServiceConfig:
     vlm_deadline_s: float = 10.0
     unhealthy_after: int = 5  # consecutive backend errors before the liveliness token is withdrawn
     max_ticks: int | None = None  # stop after this many ticks (tests, CI)
+    gate: bool = False  # ask the backend only on ticks with news (pam.predictor.gate)
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
 
     def __post_init__(self) -> None:

@@ -51,6 +51,10 @@ class PredictorService:
         self._warned_at = -1e9  # when the last "behind the clock" warning was logged (wall)
         self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
+        if config.gate:
+            from pam.predictor.gate import GatedPredictor
+
+            self.predictor = GatedPredictor(self.predictor)
 
     def _make_predictor(self):
         if self.config.backend == "vlm":
