@@ -18,7 +18,8 @@ from pam.memory import load, to_dict
 from pam.memory.client import RemoteMemoryStore
 from pam.memory.store import MemoryKey, NotFound
 from pam.v1 import decision_pb2
-from tests.fakes.openai_stub import OpenAIStub, Reply
+from tests.fakes.openai_stub import Reply
+from tests.fakes.vllm_fake import VllmFake
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "memories" / "fsm_day5.yaml"
 pytestmark = pytest.mark.slow
@@ -116,11 +117,13 @@ def _vlm_server(request) -> Reply:
 
 
 def test_the_vlm_backend_reflects_on_each_days_camera_recording(tmp_path):
-    """Predictor and reflector on the vlm backend against the OpenAI stub: each short day
-    the camera records frames and the reflector writes a new version from that recording."""
-    with OpenAIStub(model="m", default=_vlm_server) as stub:
+    """Predictor and reflector on the vlm backend against the vLLM fake with the README's
+    serving limits: each short day the camera records frames, the reflector writes a new
+    version from that recording, and no request is refused for its size."""
+    with VllmFake(default=_vlm_server) as stub:
         cfg = DemoConfig(out=tmp_path, days=2, rate=10.0, render="64x48", dashboard=False,
-                         max_steps=200, backend="vlm", vlm_url=stub.url, vlm_model="m")  # fmt: skip
+                         max_steps=200, backend="vlm", vlm_url=stub.url,
+                         vlm_model=stub.command.model)  # fmt: skip
         s = Stack(cfg)
         s.start()
         try:
@@ -135,7 +138,7 @@ def test_the_vlm_backend_reflects_on_each_days_camera_recording(tmp_path):
         finally:
             codes = s.stop()
         assert all(c == 0 for n, c in codes.items() if n != "router"), codes
-        assert stub.problems == []
+        assert stub.problems == [] and stub.refusals == []
         reflections = [
             r for r in stub.requests if r.body["chat_template_kwargs"]["enable_thinking"]
         ]

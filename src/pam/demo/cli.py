@@ -42,6 +42,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         "scene state (default) or the simulator's truth (to attribute a drop to noise)",
     )
     p.add_argument("--eval-seeds", type=int, default=3, help="seeds of the evaluation (default 3)")
+    p.add_argument(
+        "--vlm-url",
+        help="run System 2 (predictor and reflector, live and in the evaluation) on this "
+        "OpenAI-compatible server, e.g. http://GPU:8000/v1 (default: the embedded backend)",
+    )
+    p.add_argument(
+        "--vlm-model",
+        default="Qwen/Qwen3.5-27B-FP8",
+        help="the served model's name (default %(default)s)",
+    )
+    p.add_argument(
+        "--gate",
+        action="store_true",
+        help="the predictor asks its model only on ticks that bring something new (a new "
+        "event, a scene or phase change, a robot outcome) and repeats its decision otherwise",
+    )
     p.set_defaults(func=run)
 
 
@@ -60,7 +76,14 @@ def run(args: argparse.Namespace) -> int:
         try:
             run_stack(
                 DemoConfig(
-                    out=out / "stack", days=args.days, rate=args.rate, perception=args.perception
+                    out=out / "stack",
+                    days=args.days,
+                    rate=args.rate,
+                    perception=args.perception,
+                    backend="vlm" if args.vlm_url else "embedded",
+                    vlm_url=args.vlm_url or DemoConfig.vlm_url,
+                    vlm_model=args.vlm_model,
+                    gate=args.gate,
                 ),
                 echo=lambda s: print(s, flush=True),
             )
@@ -94,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
             ]
             if source:
                 cmd += ["--transfer-from", source]
+            if args.vlm_url:
+                cmd += ["--vlm-url", args.vlm_url, "--vlm-model", args.vlm_model]
+            if args.gate:
+                cmd += ["--gate"]
             if source and routine == "scenario_a":
                 cmd += ["--conditions", "fsm"]  # the main conditions of A already ran above
             t0 = time.monotonic()

@@ -44,6 +44,7 @@ class DemoConfig:
     backend: str = "embedded"  # System 2's backend for the predictor and the reflector, or 'vlm'
     vlm_url: str = "http://127.0.0.1:8000/v1"  # the OpenAI-compatible server (backend 'vlm')
     vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
+    gate: bool = False  # the predictor asks its model only on ticks with news (pam.predictor.gate)
 
     def __post_init__(self) -> None:
         if self.backend not in ("embedded", "vlm"):
@@ -123,6 +124,9 @@ class Stack:
             return []
         return ["--backend", c.backend, "--vlm-url", c.vlm_url, "--vlm-model", c.vlm_model]
 
+    def gate_args(self) -> list[str]:
+        return ["--gate"] if self.cfg.gate else []
+
     def start(self) -> None:
         c, L = self.cfg, self.logs
         maddr, eaddr = f"127.0.0.1:{self.mport}", f"127.0.0.1:{self.eport}"
@@ -147,7 +151,7 @@ class Stack:
         services = [
             Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
-            Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.zargs()), L / "predictor.log", "running"),
+            Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.zargs()), L / "predictor.log", "running"),
             Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
         ]  # fmt: skip
         if c.dashboard:

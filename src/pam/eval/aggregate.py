@@ -42,6 +42,7 @@ METRICS = (
     "no_act_f1",
     "accuracy",
     "first_fire_delay_s",
+    "ticks",
     "model_calls",
     "prompt_tokens",
     "completion_tokens",

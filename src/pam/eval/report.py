@@ -128,6 +128,7 @@ def day_table(by_cond: dict[str, list[dict[str, Any]]]) -> list[str]:
 # Cost table columns: (metric, header); means over seeds.
 COST_COLUMNS: tuple[tuple[str, str], ...] = (
     ("f1", "F1"),
+    ("ticks", "ticks"),
     ("model_calls", "model calls"),
     ("prompt_tokens", "prompt tokens"),
     ("completion_tokens", "completion tokens"),

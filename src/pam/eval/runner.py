@@ -327,6 +327,7 @@ class Evaluation:
                 "seed": seed,
                 "variant": day.truth.annotation.get("variant"),
                 **score(day, run),
+                "ticks": len(run.times),  # the day's decisions (a gate calls the model on fewer)
                 "model_calls": run.calls,
                 **_tokens(predictor),
                 "reflect_prompt_tokens": 0,
