@@ -131,7 +131,9 @@ def test_report_shows_the_cost_next_to_f1(run):
     _, _, out = run
     report = (out / "report.md").read_text()
     cost = report.split("### Cost per day", 1)[1].split("###", 1)[0]
-    assert "| condition | day | F1 | ticks | model calls | prompt tokens | completion tokens |" in cost
+    assert (
+        "| condition | day | F1 | ticks | model calls | prompt tokens | completion tokens |" in cost
+    )
     rows = [line for line in cost.splitlines() if line.startswith("| fsm") or "FSM" in line]
     assert len(rows) == 2 and "n/a" not in rows[0]
     assert "### Failed reflections\n\nNone." in report

@@ -4,6 +4,7 @@ Real processes (`pam serve NAME`), real Zenoh through one router on loopback, a 
 memory service. Waits on events and files, never on fixed sleeps.
 """
 
+import re
 import time
 from functools import partial
 from pathlib import Path
@@ -155,6 +156,16 @@ def test_the_vlm_backend_reflects_on_each_days_camera_recording(tmp_path):
         assert rec.meta["source"] == "recording" and rec.frame_paths()
     log = (tmp_path / "logs" / "reflector.log").read_text()
     assert "no_frames" not in log and "not reflected" not in log
+    # Every cost counted: the reflector's calls and tokens, the predictor's per day.
+    spent = [int(m) for m in re.findall(r"reflected in 1 model call\(s\), (\d+) prompt", log)]
+    assert len(spent) == 2 and all(n > 1000 for n in spent), log  # 200-frame-class requests
+    plog = (tmp_path / "logs" / "predictor.log").read_text()
+    days = re.findall(
+        r"predictor day (\d): (\d+) decisions, .*?(\d+) model calls, (\d+) prompt", plog
+    )
+    assert [d for d, *_ in days] == ["1", "2"], plog
+    assert all(int(calls) == int(n) and int(tokens) > 0 for _, n, calls, tokens in days)
+    assert sum(int(tokens) for *_, tokens in days) == sum(r.prompt_tokens for r in ticks)
 
 
 def _has_version(store: RemoteMemoryStore, key: MemoryKey, reason: str) -> bool:

@@ -26,6 +26,7 @@ from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish, subscribe
 from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
 from pam.perception import wire
+from pam.predictor.gate import GatedPredictor, model_calls
 from pam.predictor.loop import DecisionRecord, LatestTick, PredictorLoop
 from pam.predictor.window import TickInputs
 from pam.sim.routine import load_routine
@@ -45,6 +46,8 @@ class PredictorService:
         self.memory_version = ""
         self.ticks = 0
         self.dropped_ticks = 0  # stale ticks skipped since the service started
+        self._spent: dict[str, int] = {}  # the predictor's counters at the last decision
+        self._day_cost: dict[str, int] = {}  # calls and tokens of the day so far
         self.schedule = LatestTick()
         self._day = 0
         self._day_ticks = 0
@@ -52,8 +55,6 @@ class PredictorService:
         self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
         if config.gate:
-            from pam.predictor.gate import GatedPredictor
-
             self.predictor = GatedPredictor(self.predictor)
 
     def _make_predictor(self):
@@ -145,8 +146,25 @@ class PredictorService:
             veto=record.veto or "",
             dropped_ticks=record.dropped_ticks,
             decided_at_s=self.clock.now(),
+            **self._cost_since_last(),
         )
         publish(session, keys.DECISION.key(self.config.robot), msg)
+
+    def _cost_since_last(self) -> dict[str, int]:
+        """Model calls and tokens since the previous decision (the predictor's counters)."""
+        p = self.predictor
+        gated = model_calls(p)
+        stats = getattr(p, "stats", None)
+        now = {
+            "model_calls": gated if gated is not None else self.ticks + 1,
+            "prompt_tokens": getattr(stats, "prompt_tokens", 0) or 0,
+            "completion_tokens": getattr(stats, "completion_tokens", 0) or 0,
+        }
+        cost = {k: v - self._spent.get(k, 0) for k, v in now.items()}
+        self._spent = now
+        for k, v in cost.items():
+            self._day_cost[k] = self._day_cost.get(k, 0) + v
+        return cost
 
     def run(self) -> int:
         c = self.config
@@ -255,9 +273,12 @@ class PredictorService:
 
     def _day_summary(self) -> None:
         if self._day and self._day_ticks:
+            cost = self._day_cost
             print(
                 f"predictor day {self._day}: {self._day_ticks} decisions, "
-                f"{self.schedule.dropped} stale ticks skipped",
+                f"{self.schedule.dropped} stale ticks skipped, {cost.get('model_calls', 0)} "
+                f"model calls, {cost.get('prompt_tokens', 0)} prompt + "
+                f"{cost.get('completion_tokens', 0)} completion tokens",
                 flush=True,
             )
-            self._day_ticks = 0
+            self._day_ticks, self._day_cost = 0, {}

@@ -111,9 +111,12 @@ class ReflectorService:
                 result = self.reflector.reflect(material, prior)
                 if result.memory is None or result.error:
                     log.error(
-                        "day %d: reflection failed (%s); the memory is unchanged",
+                        "day %d: reflection failed (%s); the memory is unchanged (%d model "
+                        "call(s), %d prompt tokens spent)",
                         end.time.day,
                         result.error,
+                        result.calls,
+                        result.prompt_tokens,
                     )
                     return True
                 reason = f"reflection after day {end.time.day}"
@@ -132,6 +135,12 @@ class ReflectorService:
                     continue
                 print(
                     diff(prior, result.memory).format(f"memory after day {end.time.day}"),
+                    flush=True,
+                )
+                print(
+                    f"day {end.time.day}: reflected in {result.calls} model call(s), "
+                    f"{result.prompt_tokens} prompt + {result.completion_tokens} completion "
+                    "tokens",
                     flush=True,
                 )
                 for sentence in result.unused_feedback:

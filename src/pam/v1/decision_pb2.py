@@ -25,7 +25,7 @@ _sym_db = _symbol_database.Default()
 from pam.v1 import common_pb2 as pam_dot_v1_dot_common__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15pam/v1/decision.proto\x12\x06pam.v1\x1a\x13pam/v1/common.proto\"\xfe\x01\n\x08\x44\x65\x63ision\x12\x1d\n\x04time\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x13\n\x0bobservation\x18\x02 \x01(\t\x12\x11\n\treasoning\x18\x03 \x01(\t\x12\x12\n\ntask_index\x18\x04 \x01(\x05\x12\x0e\n\x06\x61\x63tion\x18\x05 \x01(\t\x12\r\n\x05\x65rror\x18\x06 \x01(\t\x12\x11\n\tfsm_state\x18\x07 \x01(\t\x12\x16\n\x0ememory_version\x18\x08 \x01(\t\x12\x12\n\ndispatched\x18\t \x01(\x08\x12\x0c\n\x04veto\x18\n \x01(\t\x12\x15\n\rdropped_ticks\x18\x0b \x01(\x05\x12\x14\n\x0c\x64\x65\x63ided_at_s\x18\x0c \x01(\x01\"P\n\x06\x44\x61yEnd\x12\x1d\n\x04time\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x15\n\rrecording_dir\x18\x02 \x01(\t\x12\x10\n\x08\x66\x65\x65\x64\x62\x61\x63k\x18\x03 \x01(\tb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15pam/v1/decision.proto\x12\x06pam.v1\x1a\x13pam/v1/common.proto\"\xc5\x02\n\x08\x44\x65\x63ision\x12\x1d\n\x04time\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x13\n\x0bobservation\x18\x02 \x01(\t\x12\x11\n\treasoning\x18\x03 \x01(\t\x12\x12\n\ntask_index\x18\x04 \x01(\x05\x12\x0e\n\x06\x61\x63tion\x18\x05 \x01(\t\x12\r\n\x05\x65rror\x18\x06 \x01(\t\x12\x11\n\tfsm_state\x18\x07 \x01(\t\x12\x16\n\x0ememory_version\x18\x08 \x01(\t\x12\x12\n\ndispatched\x18\t \x01(\x08\x12\x0c\n\x04veto\x18\n \x01(\t\x12\x15\n\rdropped_ticks\x18\x0b \x01(\x05\x12\x14\n\x0c\x64\x65\x63ided_at_s\x18\x0c \x01(\x01\x12\x13\n\x0bmodel_calls\x18\r \x01(\x05\x12\x15\n\rprompt_tokens\x18\x0e \x01(\x03\x12\x19\n\x11\x63ompletion_tokens\x18\x0f \x01(\x03\"P\n\x06\x44\x61yEnd\x12\x1d\n\x04time\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x15\n\rrecording_dir\x18\x02 \x01(\t\x12\x10\n\x08\x66\x65\x65\x64\x62\x61\x63k\x18\x03 \x01(\tb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -33,7 +33,7 @@ _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'pam.v1.decision_pb2', _glob
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_DECISION']._serialized_start=55
-  _globals['_DECISION']._serialized_end=309
-  _globals['_DAYEND']._serialized_start=311
-  _globals['_DAYEND']._serialized_end=391
+  _globals['_DECISION']._serialized_end=380
+  _globals['_DAYEND']._serialized_start=382
+  _globals['_DAYEND']._serialized_end=462
 # @@protoc_insertion_point(module_scope)

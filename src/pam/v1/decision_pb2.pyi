@@ -7,7 +7,7 @@ from typing import ClassVar as _ClassVar, Optional as _Optional, Union as _Union
 DESCRIPTOR: _descriptor.FileDescriptor
 
 class Decision(_message.Message):
-    __slots__ = ("time", "observation", "reasoning", "task_index", "action", "error", "fsm_state", "memory_version", "dispatched", "veto", "dropped_ticks", "decided_at_s")
+    __slots__ = ("time", "observation", "reasoning", "task_index", "action", "error", "fsm_state", "memory_version", "dispatched", "veto", "dropped_ticks", "decided_at_s", "model_calls", "prompt_tokens", "completion_tokens")
     TIME_FIELD_NUMBER: _ClassVar[int]
     OBSERVATION_FIELD_NUMBER: _ClassVar[int]
     REASONING_FIELD_NUMBER: _ClassVar[int]
@@ -20,6 +20,9 @@ class Decision(_message.Message):
     VETO_FIELD_NUMBER: _ClassVar[int]
     DROPPED_TICKS_FIELD_NUMBER: _ClassVar[int]
     DECIDED_AT_S_FIELD_NUMBER: _ClassVar[int]
+    MODEL_CALLS_FIELD_NUMBER: _ClassVar[int]
+    PROMPT_TOKENS_FIELD_NUMBER: _ClassVar[int]
+    COMPLETION_TOKENS_FIELD_NUMBER: _ClassVar[int]
     time: _common_pb2.SimTime
     observation: str
     reasoning: str
@@ -32,7 +35,10 @@ class Decision(_message.Message):
     veto: str
     dropped_ticks: int
     decided_at_s: float
-    def __init__(self, time: _Optional[_Union[_common_pb2.SimTime, _Mapping]] = ..., observation: _Optional[str] = ..., reasoning: _Optional[str] = ..., task_index: _Optional[int] = ..., action: _Optional[str] = ..., error: _Optional[str] = ..., fsm_state: _Optional[str] = ..., memory_version: _Optional[str] = ..., dispatched: _Optional[bool] = ..., veto: _Optional[str] = ..., dropped_ticks: _Optional[int] = ..., decided_at_s: _Optional[float] = ...) -> None: ...
+    model_calls: int
+    prompt_tokens: int
+    completion_tokens: int
+    def __init__(self, time: _Optional[_Union[_common_pb2.SimTime, _Mapping]] = ..., observation: _Optional[str] = ..., reasoning: _Optional[str] = ..., task_index: _Optional[int] = ..., action: _Optional[str] = ..., error: _Optional[str] = ..., fsm_state: _Optional[str] = ..., memory_version: _Optional[str] = ..., dispatched: _Optional[bool] = ..., veto: _Optional[str] = ..., dropped_ticks: _Optional[int] = ..., decided_at_s: _Optional[float] = ..., model_calls: _Optional[int] = ..., prompt_tokens: _Optional[int] = ..., completion_tokens: _Optional[int] = ...) -> None: ...
 
 class DayEnd(_message.Message):
     __slots__ = ("time", "recording_dir", "feedback")
