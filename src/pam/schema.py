@@ -50,6 +50,15 @@ def _type_ok(value: Any, name: str) -> bool:
     return isinstance(value, _TYPES[name])
 
 
+def _type_test(wanted: str | list[str]):
+    """``SchemaValidator._types_match`` against ``wanted`` as one isinstance call."""
+    names = [wanted] if isinstance(wanted, str) else wanted
+    types = tuple(t for n in names for t in _TYPES[n])
+    if "boolean" in names or not {"integer", "number"} & set(names):
+        return lambda v: isinstance(v, types)
+    return lambda v: isinstance(v, types) and not isinstance(v, bool)
+
+
 def _describe(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
@@ -88,8 +97,7 @@ class SchemaValidator:
             tests.append(lambda v: any(o(v) for o in options))
         else:
             if "type" in schema:
-                wanted = schema["type"]
-                tests.append(lambda v, w=wanted: self._types_match(v, w))
+                tests.append(_type_test(schema["type"]))
             if "enum" in schema:
                 choices = schema["enum"]
                 tests.append(lambda v, c=choices: v in c)
@@ -129,7 +137,7 @@ class SchemaValidator:
 
                 tests.append(array)
             if {"required", "properties", "additionalProperties"} & set(schema):
-                required = tuple(schema.get("required", ()))
+                required = frozenset(schema.get("required", ()))
                 props = {k: self._compile(v) for k, v in schema.get("properties", {}).items()}
                 extra = schema.get("additionalProperties", True)
                 extra_ok = self._compile(extra) if isinstance(extra, Mapping) else None
@@ -137,7 +145,7 @@ class SchemaValidator:
                 def obj(v, required=required, props=props, extra=extra, extra_ok=extra_ok) -> bool:
                     if not isinstance(v, dict):
                         return True
-                    if any(k not in v for k in required):
+                    if not v.keys() >= required:
                         return False
                     for k, item in v.items():
                         check = props.get(k)
@@ -150,8 +158,16 @@ class SchemaValidator:
 
                 tests.append(obj)
 
-        def valid(v) -> bool:
-            return all(t(v) for t in tests)
+        if len(tests) == 1:  # most sub-schemas: one test, called directly
+            valid = tests[0]
+        else:
+
+            def valid(v, tests=tuple(tests)) -> bool:
+                # A loop, not all(): no generator per value on the hot path of a day's read.
+                for test in tests:  # noqa: SIM110
+                    if not test(v):
+                        return False
+                return True
 
         cell.append(valid)  # for a schema that refers to itself
         self._compiled[key] = valid

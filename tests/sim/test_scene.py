@@ -133,3 +133,33 @@ def test_generate_with_frames(tmp_path, tiny_doc, write_routine) -> None:
     (day.frame_path(3, "left_back")).unlink()
     with pytest.raises(Exception, match="left_back/000003.jpg: missing"):
         load_day(out / "day_01")
+
+
+def test_a_frame_posed_as_the_one_before_is_the_bytes_a_new_render_gives(
+    tmp_path, routine_b: Routine, monkeypatch
+) -> None:
+    """Frames whose scene did not change since the frame before are not rendered again; the
+    day written is, byte for byte, the day rendered afresh at every frame."""
+    from pam.sim.generate import FrameWriter, generate_day
+
+    written: list[tuple[int, int]] = []  # (frames, renders) of each day
+    close = FrameWriter.close
+
+    def counted(self: FrameWriter) -> None:
+        written.append((self.index, self.rendered))
+        close(self)
+
+    monkeypatch.setattr(FrameWriter, "close", counted)
+    render = RenderConfig(64, 48)
+    generate_day(routine_b, 1, 0, tmp_path / "reused", render=render)
+    fresh = iter(range(10**9))  # a new key each frame: every frame rendered
+    with monkeypatch.context() as m:
+        m.setattr(DeskScene, "pose_key", lambda self: next(fresh).to_bytes(8, "little"))
+        generate_day(routine_b, 1, 0, tmp_path / "fresh", render=render)
+    (frames, reused), (again, rendered) = written
+    assert frames == again == rendered > 100
+    assert reused < frames // 3  # most frames of a desk day repeat the one before
+    files = sorted(p.relative_to(tmp_path / "fresh") for p in (tmp_path / "fresh").rglob("*.*"))
+    assert len(files) > 3 * frames
+    for rel in files:
+        assert (tmp_path / "reused" / rel).read_bytes() == (tmp_path / "fresh" / rel).read_bytes()

@@ -286,10 +286,24 @@ def run(args: argparse.Namespace) -> int:
     bar = _progress(plan.total_days(), args.quiet)
     start = time.perf_counter()
     try:
-        run_plan(plan, jobs, bar)
+        phases = run_plan(plan, jobs, bar)
     finally:
         bar.close()
-    return _write(out, args, backend, variants, render, time.perf_counter() - start)
+    timing = {
+        "jobs": jobs,
+        "wall_s": round(time.perf_counter() - start, 2),
+        "cpu_s": round(_cpu_s(), 2),
+        "phases": {name: p.to_json() for name, p in phases.items()},
+    }
+    return _write(out, args, backend, variants, render, timing)
+
+
+def _cpu_s() -> float:
+    """User plus system CPU seconds of this process and of its finished workers."""
+    import resource
+
+    own, workers = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + workers.ru_utime + workers.ru_stime
 
 
 def _change(args, routine):
@@ -362,7 +376,10 @@ def _progress(total: int, quiet: bool):
     return tqdm(total=total, unit="day", file=sys.stderr, dynamic_ncols=True)
 
 
-def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> int:
+def _write(out: Path, args, backend: str, variants, render, timing: dict) -> int:
+    """metrics.json (and the report); ``timing``: the run's jobs, wall and CPU seconds, in
+    all and per phase (generate, replay, transfer), kept in the config as ``wall_s``,
+    ``cpu_s``, ``jobs`` and ``phases``."""
     from pam.eval.aggregate import metrics_document
     from pam.eval.plan import sort_records
     from pam.eval.runner import load_records
@@ -386,7 +403,7 @@ def _write(out: Path, args, backend: str, variants, render, wall_s: float) -> in
         "caption_only": not variants[0][1].structured,
         "perception": {exp: seen.to_json() for exp, seen in variants},
         "render": None if render is None else f"{render.width}x{render.height}",
-        "wall_s": round(wall_s, 2),
+        **timing,
     }
     doc = metrics_document(records, config)
     (out / "metrics.json").write_text(json.dumps(doc, indent=1))

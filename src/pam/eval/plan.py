@@ -24,6 +24,7 @@ import json
 import multiprocessing
 import os
 import queue as queue_mod
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -312,14 +313,28 @@ def close_worker() -> None:
 # -- running the phases --------------------------------------------------------------------
 
 
+@dataclass
+class PhaseTime:
+    """What one phase cost: wall seconds, and CPU seconds of its jobs (all workers')."""
+
+    jobs: int = 0
+    wall_s: float = 0.0
+    cpu_s: float = 0.0
+
+    def to_json(self) -> dict[str, float | int]:
+        return {"jobs": self.jobs, "wall_s": round(self.wall_s, 2), "cpu_s": round(self.cpu_s, 2)}
+
+
 class Runner:
-    """Runs the jobs of each phase, here (jobs=1) or on worker processes."""
+    """Runs the jobs of each phase, here (jobs=1) or on worker processes; ``phases`` says
+    what each phase cost."""
 
     def __init__(self, jobs: int, bar: Any) -> None:
         self.jobs = jobs
         self.bar = bar
         self._pool: ProcessPoolExecutor | None = None
         self._queue: Any = None
+        self.phases: dict[str, PhaseTime] = {}
 
     def __enter__(self) -> Runner:
         if self.jobs > 1:
@@ -338,18 +353,27 @@ class Runner:
             self._drain()
         close_worker()
 
-    def map(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> list[Any]:
-        """``fn(*call)`` for every call, in order of ``calls``; worker errors re-raised here."""
+    def map(self, phase: str, fn: Callable[..., Any], calls: Sequence[tuple]) -> list[Any]:
+        """``fn(*call)`` for every call, in order of ``calls``; worker errors re-raised here.
+        The phase's wall and CPU time are added to ``phases[phase]``."""
+        start = time.perf_counter()
         if self._pool is None:
-            return [fn(*call, self.bar.update) if fn is run_job else fn(*call) for call in calls]
-        futures: list[Future] = [self._pool.submit(_in_worker, fn, call) for call in calls]
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            self._drain()
-            for f in done:
-                f.result()  # the first failure stops the run, with the worker's error
-        return [f.result() for f in futures]
+            progress = self.bar.update if fn is run_job else None
+            timed = [_timed(fn, call, progress) for call in calls]
+        else:
+            futures: list[Future] = [self._pool.submit(_in_worker, fn, call) for call in calls]
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                self._drain()
+                for f in done:
+                    f.result()  # the first failure stops the run, with the worker's error
+            timed = [f.result() for f in futures]
+        spent = self.phases.setdefault(phase, PhaseTime())
+        spent.jobs += len(calls)
+        spent.wall_s += time.perf_counter() - start
+        spent.cpu_s += sum(cpu for _, cpu in timed)
+        return [result for result, _ in timed]
 
     def _drain(self) -> None:
         while self._queue is not None:
@@ -374,14 +398,19 @@ def _init_worker(progress_queue: Any) -> None:
     _one_thread()
 
 
-def _in_worker(fn: Callable[..., Any], call: tuple) -> Any:
-    if fn is run_job:
-        return fn(*call, _WORKER["queue"].put)
-    return fn(*call)
+def _timed(fn: Callable[..., Any], call: tuple, progress: Any) -> tuple[Any, float]:
+    """``fn(*call)`` (with ``progress`` last when given) and the CPU seconds it took here."""
+    start = time.process_time()
+    result = fn(*call) if progress is None else fn(*call, progress)
+    return result, time.process_time() - start
 
 
-def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
-    """The whole run, phase by phase."""
+def _in_worker(fn: Callable[..., Any], call: tuple) -> tuple[Any, float]:
+    return _timed(fn, call, _WORKER["queue"].put if fn is run_job else None)
+
+
+def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> dict[str, PhaseTime]:
+    """The whole run, phase by phase; what each phase cost (generate, replay, transfer)."""
     with Runner(jobs, bar) as runner:
         keys = [k for k in _day_keys(plan) if plan.recorded is None or k.source]
         bar.set_description("generating days")
@@ -391,10 +420,10 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
             for which in range(-1, plan.days)
             if not _ready(plan, key, which)
         ]
-        runner.map(generate_job, missing)
+        runner.map("generate", generate_job, missing)
         bar.set_description(f"replaying days ({jobs} at a time)" if jobs > 1 else "replaying days")
         phase2 = [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
-        results = runner.map(run_job, [(plan, job) for job in phase2])
+        results = runner.map("replay", run_job, [(plan, job) for job in phase2])
         if plan.source is not None:
             last = {
                 job.days.seed: memory
@@ -407,7 +436,8 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
                 for seed in range(plan.seeds)
                 for c in transfer_conditions(None, plan.source.name)
             ]
-            runner.map(run_job, phase3)
+            runner.map("transfer", run_job, phase3)
+    return runner.phases
 
 
 def _day_keys(plan: EvalPlan) -> list[ChainKey]:

@@ -53,7 +53,11 @@ class DaySummary:
 
 
 class FrameWriter:
-    """Renders the scene at each frame tick and writes the three JPEG views."""
+    """Renders the scene at each frame tick and writes the three JPEG views.
+
+    Most frames of a desk day show the scene as the frame before did (nine in ten on the
+    shipped routines); those are not rendered again: the previous frame's JPEGs are written
+    as they are, the same bytes a new render would give (``DeskScene.pose_key``)."""
 
     def __init__(self, routine: Routine, folder: Path, render: RenderConfig) -> None:
         from PIL import Image  # noqa: F401  (fail early when pillow is missing)
@@ -64,6 +68,8 @@ class FrameWriter:
         self.folder = folder
         self.quality = render.quality
         self.index = 0
+        self._last: tuple[bytes, list[bytes]] | None = None  # pose key, JPEGs in VIEWS order
+        self.rendered = 0  # frames actually rendered (the rest repeat the one before)
         for view in VIEWS:
             (folder / "frames" / view).mkdir(parents=True, exist_ok=True)
 
@@ -71,13 +77,18 @@ class FrameWriter:
         from PIL import Image
 
         self.scene.update(sim.world)
-        left, right, pair = self.scene.render_pair()
-        for view, image in zip(VIEWS, (pair, left, right), strict=True):
-            buf = io.BytesIO()
-            Image.fromarray(image).save(buf, format="JPEG", quality=self.quality)
-            (self.folder / FRAME_PATTERN.format(view=view, index=self.index)).write_bytes(
-                buf.getvalue()
-            )
+        key = self.scene.pose_key()
+        if self._last is None or self._last[0] != key:
+            left, right, pair = self.scene.render_pair()
+            jpegs = []
+            for image in (pair, left, right):
+                buf = io.BytesIO()
+                Image.fromarray(image).save(buf, format="JPEG", quality=self.quality)
+                jpegs.append(buf.getvalue())
+            self._last = (key, jpegs)
+            self.rendered += 1
+        for view, jpeg in zip(VIEWS, self._last[1], strict=True):
+            (self.folder / FRAME_PATTERN.format(view=view, index=self.index)).write_bytes(jpeg)
         self.index += 1
 
     def close(self) -> None:

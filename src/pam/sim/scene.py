@@ -328,6 +328,14 @@ class DeskScene:
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
 
+    def pose_key(self) -> bytes:
+        """What a render reads that ``update`` writes (poses, the lid hinges, the mannequin's
+        segment lengths): two moments with the same key render the same images, to the bit."""
+        d = self.data
+        return b"".join(
+            a.tobytes() for a in (d.qpos, d.mocap_pos, d.mocap_quat, self.model.geom_size)
+        )
+
     @staticmethod
     def _elbow(shoulder: np.ndarray, hand: np.ndarray) -> np.ndarray:
         mid = (shoulder + hand) / 2
