@@ -197,6 +197,11 @@ def test_jobs_do_not_change_the_result(tmp_path):
         [{k: v for k, v in r.items() if k not in volatile} for r in d["records"]] for d in docs
     )
     assert len(one) == 8 and one == two
+    for doc, jobs in zip(docs, (1, 2), strict=True):  # what the run and each phase cost
+        timing = doc["config"]
+        assert timing["jobs"] == jobs and timing["cpu_s"] > 0 and timing["wall_s"] > 0
+        assert timing["phases"]["replay"]["jobs"] == 4 and timing["phases"]["replay"]["cpu_s"] > 0
+        assert timing["phases"]["generate"]["jobs"] == 6  # 2 seeds x (training + 2 days)
     # Each chain wrote its own memory versions, the same in both runs.
     for jobs in (1, 2):
         store = SqliteMemoryStore(tmp_path / f"jobs{jobs}" / "memory.db")

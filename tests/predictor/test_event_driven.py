@@ -110,6 +110,26 @@ def test_fires_only_on_ticks_with_a_detected_change(day):
     assert 0.005 <= p.threshold < 0.05
 
 
+def test_a_pair_seen_before_is_scored_once_with_the_same_score(day):
+    """A still scene sends the same frames again: their flow is computed once, and every
+    tick decides as it would with the flow computed afresh."""
+    calls: list[int] = []
+
+    class Counting(FlowChangeDetector):
+        def score(self, pre: bytes, post: bytes) -> float:
+            calls.append(1)
+            return super().score(pre, post)
+
+    fresh = FlowChangeDetector()
+    p = EventDrivenPredictor(CAT, CountingInner())
+    p.detector = Counting()
+    for window in windows(day):
+        p.predict(window)
+        if len(window.frames) >= 2:
+            assert p.last_score == fresh.score(window.frames[-2], window.frames[-1])
+    assert 0 < len(calls) < day.n_frames / 3  # most pairs of a desk day repeat
+
+
 def test_no_frames_is_no_act_and_never_delegates():
     inner = CountingInner()
     p = EventDrivenPredictor(CAT, inner)

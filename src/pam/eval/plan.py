@@ -12,7 +12,9 @@ the run goes in three phases, each a set of independent jobs:
 3. the transfer's chains, which start from the source chain's last memory.
 
 ``--jobs N`` runs each phase's jobs on N worker processes (spawned, one embedding model
-each, one torch thread each); ``--jobs 1`` runs them in this process, in the same order.
+each, one torch thread each), the costliest first (``longest_first``), each worker reading
+a day from disk once; ``--jobs 1`` runs them in this process, in the same order. What each
+phase cost (wall and CPU seconds) goes into metrics.json (``Runner.phases``).
 The result does not depend on N: every chain writes its own memory key, records are
 appended whole under a file lock and sorted when the run is written, and embeddings are
 computed on one thread everywhere in the evaluation.
@@ -420,9 +422,13 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> dict[str, PhaseTime]:
             for which in range(-1, plan.days)
             if not _ready(plan, key, which)
         ]
+        # Rendered days first: the unrendered training days fill the cores' last gaps.
+        missing.sort(key=lambda call: plan.render_for(call[2]) is not None, reverse=True)
         runner.map("generate", generate_job, missing)
         bar.set_description(f"replaying days ({jobs} at a time)" if jobs > 1 else "replaying days")
-        phase2 = [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
+        phase2 = longest_first(
+            plan, [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
+        )
         results = runner.map("replay", run_job, [(plan, job) for job in phase2])
         if plan.source is not None:
             last = {
@@ -438,6 +444,22 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> dict[str, PhaseTime]:
             ]
             runner.map("transfer", run_job, phase3)
     return runner.phases
+
+
+def longest_first(plan: EvalPlan, jobs: Sequence[ChainJob]) -> list[ChainJob]:
+    """The chains of phase 2, the costliest first, so that no core is left with a long chain
+    while the other has nothing to do. Costliest: a chain that lives its own days (it
+    simulates them), then one that reads frames (the event-driven baseline decodes and scores
+    every frame), one whose memory is reflected on every night, one with a memory, and LIT
+    (no model at all) last; the order of ``jobs`` among equals."""
+
+    def cost(job: ChainJob) -> tuple[bool, ...]:
+        cond = MAIN[job.condition]
+        memory = cond.memory_kind is not None
+        frames = plan.frames_for(cond)
+        return job.closed, frames, memory and cond.evolving, memory, cond.predictor != "lit"
+
+    return sorted(jobs, key=cost, reverse=True)
 
 
 def _day_keys(plan: EvalPlan) -> list[ChainKey]:

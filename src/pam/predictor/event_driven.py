@@ -139,6 +139,9 @@ class EventDrivenPredictor:
         self.detector = FlowChangeDetector(self.config)
         self._lock = threading.Lock()
         self._scores: dict[float, float] = {}  # pair score by the time of its later frame
+        # Pair score by the two frames' bytes: a still scene sends the same JPEG again and
+        # again, and the flow of the same two images is the same number.
+        self._by_content: dict[tuple[bytes, bytes], float] = {}
         self.ticks = 0
         self.changes = 0
         self.delegated = 0
@@ -152,6 +155,7 @@ class EventDrivenPredictor:
         """Forget the day's flow statistics and reset the inner predictor."""
         with self._lock:
             self._scores.clear()
+            self._by_content.clear()
             self.last_score = None
             self.threshold = self.config.threshold or self.config.warmup_threshold
         self.inner.reset()
@@ -195,13 +199,22 @@ class EventDrivenPredictor:
         for i in range(1, len(frames)):
             key = round(window.t + offsets[i], 3)
             if key not in self._scores:
-                self._scores[key] = self.detector.score(frames[i - 1], frames[i])
+                self._scores[key] = self._pair_score(frames[i - 1], frames[i])
             last = self._scores[key]
         while len(self._scores) > self.config.history:
             del self._scores[min(self._scores)]
         if self.config.threshold is not None:
             return last, self.config.threshold
         return last, calibrate_threshold(list(self._scores.values()), self.config)
+
+    def _pair_score(self, pre: bytes, post: bytes) -> float:
+        pair = (pre, post)
+        score = self._by_content.get(pair)
+        if score is None:
+            score = self._by_content[pair] = self.detector.score(pre, post)
+            while len(self._by_content) > self.config.history:
+                del self._by_content[next(iter(self._by_content))]  # the oldest
+        return score
 
 
 __all__ = [
