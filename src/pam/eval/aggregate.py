@@ -23,6 +23,10 @@ Schema ``pam.metrics/v1`` (stable: fields may be added, never renamed):
 - ``aggregates``: one per experiment x condition x day with ``n_seeds`` and, for every
   metric above, ``<metric>_mean`` and ``<metric>_std`` (population standard deviation
   over seeds), plus ``per_class`` with the same for each class's precision, recall, f1.
+- ``config``: how the run was made (routine, days, seeds, conditions, noise, perception,
+  render, ...) and what it cost: ``jobs`` (worker processes), ``wall_s``, ``cpu_s`` (user
+  plus system, workers included) and ``phases`` ("generate", "replay", "transfer": each
+  with ``jobs``, ``wall_s`` and ``cpu_s``, the CPU of its jobs on every worker).
 """
 
 from __future__ import annotations
