@@ -12,7 +12,9 @@ the run goes in three phases, each a set of independent jobs:
 3. the transfer's chains, which start from the source chain's last memory.
 
 ``--jobs N`` runs each phase's jobs on N worker processes (spawned, one embedding model
-each, one torch thread each); ``--jobs 1`` runs them in this process, in the same order.
+each, one torch thread each), the costliest first (``longest_first``), each worker reading
+a day from disk once; ``--jobs 1`` runs them in this process, in the same order. What each
+phase cost (wall and CPU seconds) goes into metrics.json (``Runner.phases``).
 The result does not depend on N: every chain writes its own memory key, records are
 appended whole under a file lock and sorted when the run is written, and embeddings are
 computed on one thread everywhere in the evaluation.
@@ -24,6 +26,7 @@ import json
 import multiprocessing
 import os
 import queue as queue_mod
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -312,14 +315,28 @@ def close_worker() -> None:
 # -- running the phases --------------------------------------------------------------------
 
 
+@dataclass
+class PhaseTime:
+    """What one phase cost: wall seconds, and CPU seconds of its jobs (all workers')."""
+
+    jobs: int = 0
+    wall_s: float = 0.0
+    cpu_s: float = 0.0
+
+    def to_json(self) -> dict[str, float | int]:
+        return {"jobs": self.jobs, "wall_s": round(self.wall_s, 2), "cpu_s": round(self.cpu_s, 2)}
+
+
 class Runner:
-    """Runs the jobs of each phase, here (jobs=1) or on worker processes."""
+    """Runs the jobs of each phase, here (jobs=1) or on worker processes; ``phases`` says
+    what each phase cost."""
 
     def __init__(self, jobs: int, bar: Any) -> None:
         self.jobs = jobs
         self.bar = bar
         self._pool: ProcessPoolExecutor | None = None
         self._queue: Any = None
+        self.phases: dict[str, PhaseTime] = {}
 
     def __enter__(self) -> Runner:
         if self.jobs > 1:
@@ -338,18 +355,27 @@ class Runner:
             self._drain()
         close_worker()
 
-    def map(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> list[Any]:
-        """``fn(*call)`` for every call, in order of ``calls``; worker errors re-raised here."""
+    def map(self, phase: str, fn: Callable[..., Any], calls: Sequence[tuple]) -> list[Any]:
+        """``fn(*call)`` for every call, in order of ``calls``; worker errors re-raised here.
+        The phase's wall and CPU time are added to ``phases[phase]``."""
+        start = time.perf_counter()
         if self._pool is None:
-            return [fn(*call, self.bar.update) if fn is run_job else fn(*call) for call in calls]
-        futures: list[Future] = [self._pool.submit(_in_worker, fn, call) for call in calls]
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-            self._drain()
-            for f in done:
-                f.result()  # the first failure stops the run, with the worker's error
-        return [f.result() for f in futures]
+            progress = self.bar.update if fn is run_job else None
+            timed = [_timed(fn, call, progress) for call in calls]
+        else:
+            futures: list[Future] = [self._pool.submit(_in_worker, fn, call) for call in calls]
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                self._drain()
+                for f in done:
+                    f.result()  # the first failure stops the run, with the worker's error
+            timed = [f.result() for f in futures]
+        spent = self.phases.setdefault(phase, PhaseTime())
+        spent.jobs += len(calls)
+        spent.wall_s += time.perf_counter() - start
+        spent.cpu_s += sum(cpu for _, cpu in timed)
+        return [result for result, _ in timed]
 
     def _drain(self) -> None:
         while self._queue is not None:
@@ -374,14 +400,19 @@ def _init_worker(progress_queue: Any) -> None:
     _one_thread()
 
 
-def _in_worker(fn: Callable[..., Any], call: tuple) -> Any:
-    if fn is run_job:
-        return fn(*call, _WORKER["queue"].put)
-    return fn(*call)
+def _timed(fn: Callable[..., Any], call: tuple, progress: Any) -> tuple[Any, float]:
+    """``fn(*call)`` (with ``progress`` last when given) and the CPU seconds it took here."""
+    start = time.process_time()
+    result = fn(*call) if progress is None else fn(*call, progress)
+    return result, time.process_time() - start
 
 
-def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
-    """The whole run, phase by phase."""
+def _in_worker(fn: Callable[..., Any], call: tuple) -> tuple[Any, float]:
+    return _timed(fn, call, _WORKER["queue"].put if fn is run_job else None)
+
+
+def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> dict[str, PhaseTime]:
+    """The whole run, phase by phase; what each phase cost (generate, replay, transfer)."""
     with Runner(jobs, bar) as runner:
         keys = [k for k in _day_keys(plan) if plan.recorded is None or k.source]
         bar.set_description("generating days")
@@ -391,10 +422,14 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
             for which in range(-1, plan.days)
             if not _ready(plan, key, which)
         ]
-        runner.map(generate_job, missing)
+        # Rendered days first: the unrendered training days fill the cores' last gaps.
+        missing.sort(key=lambda call: plan.render_for(call[2]) is not None, reverse=True)
+        runner.map("generate", generate_job, missing)
         bar.set_description(f"replaying days ({jobs} at a time)" if jobs > 1 else "replaying days")
-        phase2 = [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
-        results = runner.map(run_job, [(plan, job) for job in phase2])
+        phase2 = longest_first(
+            plan, [job for seed in range(plan.seeds) for job in plan.chain_jobs(seed)]
+        )
+        results = runner.map("replay", run_job, [(plan, job) for job in phase2])
         if plan.source is not None:
             last = {
                 job.days.seed: memory
@@ -407,7 +442,24 @@ def run_plan(plan: EvalPlan, jobs: int, bar: Any) -> None:
                 for seed in range(plan.seeds)
                 for c in transfer_conditions(None, plan.source.name)
             ]
-            runner.map(run_job, phase3)
+            runner.map("transfer", run_job, phase3)
+    return runner.phases
+
+
+def longest_first(plan: EvalPlan, jobs: Sequence[ChainJob]) -> list[ChainJob]:
+    """The chains of phase 2, the costliest first, so that no core is left with a long chain
+    while the other has nothing to do. Costliest: a chain that lives its own days (it
+    simulates them), then one that reads frames (the event-driven baseline decodes and scores
+    every frame), one whose memory is reflected on every night, one with a memory, and LIT
+    (no model at all) last; the order of ``jobs`` among equals."""
+
+    def cost(job: ChainJob) -> tuple[bool, ...]:
+        cond = MAIN[job.condition]
+        memory = cond.memory_kind is not None
+        frames = plan.frames_for(cond)
+        return job.closed, frames, memory and cond.evolving, memory, cond.predictor != "lit"
+
+    return sorted(jobs, key=cost, reverse=True)
 
 
 def _day_keys(plan: EvalPlan) -> list[ChainKey]:
