@@ -8,23 +8,42 @@
 # opencv below the versions the rest uses) gets its own target, `executor-lerobot`.
 #   docker build -f deploy/Dockerfile -t pam:latest .
 #   docker build -f deploy/Dockerfile --target executor-lerobot -t pam-executor-lerobot .
-FROM python:3.12-slim AS base
-ENV PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    MUJOCO_GL=egl HF_HUB_OFFLINE=1
-# EGL for headless MuJoCo renders (robot_sim); nothing else is needed at runtime.
+#   docker build -f deploy/Dockerfile --build-arg BASE=localhost/pam-base:3.12 ...  # offline
+#
+# BASE: any Debian-based image with CPython 3.12 as `python` (python:3.12-slim, or the one
+# deploy/make_base.sh makes from Debian's packages where no image registry is reachable).
+# EXTRAS: what the CPU stack imports on its default path: `sim` (MuJoCo, OpenCV, Pinocchio
+# for robot_sim, camera, executor) and `embed` (sentence embeddings: the embedded
+# predictor and reflector load torch). LeRobot is only in `executor-lerobot`.
+ARG BASE=python:3.12-slim
+FROM ${BASE} AS base
+ARG EXTRAS=sim,embed
+ENV PYTHONUNBUFFERED=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ROOT_USER_ACTION=ignore \
+    MUJOCO_GL=egl HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1
+# EGL for headless MuJoCo renders (robot_sim), with Mesa's software renderer for a machine
+# without a GPU; nothing else is needed at runtime.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends libegl1 libgles2 libgl1 libglib2.0-0 \
+       libgl1-mesa-dri \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/pam
+# The dependencies first, from pyproject.toml alone (an empty package stands in for src),
+# so that a change of the source reinstalls only pam itself. The pip cache is a build
+# cache mount: a rebuild after a dependency change downloads only what changed.
 COPY pyproject.toml README.md ./
+RUN --mount=type=cache,target=/root/.cache/pip \
+    mkdir -p src/pam && touch src/pam/__init__.py \
+    && pip install ".[${EXTRAS}]" "setuptools>=69" && pip uninstall -y pam && rm -rf src build
+# pam and the services build with the setuptools installed above (no isolated build env to
+# download each time).
 COPY src ./src
-RUN pip install .
+RUN pip install --no-cache-dir --no-deps --no-build-isolation . && rm -rf build
 # Every service package present in the tree (memory, robot_sim, camera, executor,
 # predictor, reflector); each is a thin package that depends only on pam.
 COPY services ./services
-RUN for s in services/*/; do \
-      if [ -f "$s/pyproject.toml" ]; then pip install --no-deps "$s"; fi; \
-    done
+RUN pip install --no-cache-dir --no-deps --no-build-isolation \
+      $(for s in services/*/; do [ -f "$s/pyproject.toml" ] && echo "$s"; done) \
+    && rm -rf services/*/build
 RUN useradd --create-home --uid 10001 pam && mkdir -p /data /runs && chown pam /data /runs
 USER pam
 ENTRYPOINT ["pam"]
@@ -32,6 +51,6 @@ CMD ["serve", "--help"]
 
 FROM base AS executor-lerobot
 USER root
-RUN pip install "lerobot[pi]==0.6.1"
+RUN --mount=type=cache,target=/root/.cache/pip pip install "lerobot[dataset,pi]==0.6.1"
 USER pam
 CMD ["serve", "executor", "--policy", "lerobot", "--addr", "0.0.0.0:50061"]
