@@ -4,7 +4,13 @@
 #   docker compose build && docker compose up            # CPU-only: embedded backends
 #   docker compose --profile gpu up                      # + vLLM serving Qwen on a GPU
 # tests/services/test_compose.py checks this file against the CLI and starts memory,
-# robot-sim and camera from it as local processes, so it cannot rot.
+# robot-sim and camera from it as local processes, so it cannot rot; `make compose-smoke`
+# (deploy/compose_smoke.py) runs it for real in containers and through a simulated day.
+#
+# Health: every service has a health check (python -m pam.healthcheck: gRPC health for
+# memory and executor, the router's answer, each Zenoh service's liveliness token), and a
+# service starts only once what it depends on is healthy. A crashed container is restarted
+# (restart: unless-stopped); a SIGTERM stop (docker compose stop/down) exits 0 and stays down.
 name: pam
 
 x-pam-service: &pam-service
@@ -12,27 +18,56 @@ x-pam-service: &pam-service
   build:
     context: ..
     dockerfile: deploy/Dockerfile
+    target: base # executor-lerobot: the LeRobot executor's image
+    args:
+      BASE: ${PAM_BASE_IMAGE:-python:3.12-slim}
   restart: unless-stopped
   stop_signal: SIGTERM # every service stops cleanly on SIGTERM
   stop_grace_period: 15s
-  depends_on: [zenoh]
+  depends_on:
+    zenoh: { condition: service_healthy }
+
+# The checks of the Zenoh services: is the service's liveliness token on the router?
+x-health: &health
+  interval: 5s
+  timeout: 10s
+  retries: 6
+  start_period: 120s # the predictor and reflector load the embedding model first
 
 services:
+  # The router: zenohd's Zenoh, through the Python binding (python -m pam.bus.router), so
+  # the stack needs no second image; the same router.json5 also runs in eclipse/zenoh.
   zenoh:
-    image: eclipse/zenoh:1.10.2
-    command: ["-c", "/etc/zenoh/router.json5"]
+    image: ${PAM_IMAGE:-pam:latest}
+    entrypoint: ["python", "-m", "pam.bus.router"]
+    command: ["--config", "/etc/zenoh/router.json5"]
     restart: unless-stopped
+    stop_signal: SIGTERM
+    healthcheck:
+      test: ["CMD", "python", "-m", "pam.healthcheck", "router", "tcp/127.0.0.1:7447"]
+      interval: 5s
+      timeout: 10s
+      retries: 6
+      start_period: 30s
     volumes:
       - ./zenoh/router.json5:/etc/zenoh/router.json5:ro
-      - ./zenoh/certs:/etc/zenoh/certs:ro
+      # make_certs.sh writes ./zenoh/certs; without its files the TLS listener cannot open
+      # and the router exits with that reason in its log.
+      - ${PAM_ZENOH_CERTS:-./zenoh/certs}:/etc/zenoh/certs:ro
     ports:
       # Only the mutual-TLS listener leaves the host; tcp/7447 stays on the compose network.
       - "${PAM_ZENOH_TLS_PORT:-7448}:7448"
 
   memory:
     <<: *pam-service
-    depends_on: []
+    depends_on: {}
     command: ["serve", "memory", "--db", "/data/memory.db", "--addr", "0.0.0.0:50051"]
+    healthcheck:
+      test: ["CMD", "python", "-m", "pam.healthcheck", "grpc", "127.0.0.1:50051"]
+      interval: 5s
+      timeout: 10s
+      retries: 6
+      start_period: 30s
     environment:
       PAM_MEMORY_TOKEN: ${PAM_MEMORY_TOKEN:-}
     volumes:
@@ -46,6 +81,18 @@ services:
 
   robot-sim:
     <<: *pam-service
+    # The simulated world starts its day once the rest of the stack is listening, so that
+    # the camera records and System 2 sees the day from its first second.
+    depends_on:
+      zenoh: { condition: service_healthy }
+      camera: { condition: service_healthy }
+      executor: { condition: service_healthy }
+      predictor: { condition: service_healthy }
+      reflector: { condition: service_healthy }
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "pam.healthcheck", "token", "tcp/zenoh:7447",
+             "pam/${PAM_ROBOT:-desk}/health/robot_sim"]
     command:
       - serve
       - robot_sim
@@ -80,6 +127,10 @@ services:
 
   camera:
     <<: *pam-service
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "pam.healthcheck", "token", "tcp/zenoh:7447",
+             "pam/${PAM_ROBOT:-desk}/health/camera"]
     command:
       - serve
       - camera
@@ -105,7 +156,14 @@ services:
 
   predictor:
     <<: *pam-service
-    depends_on: [zenoh, memory, executor]
+    depends_on:
+      zenoh: { condition: service_healthy }
+      memory: { condition: service_healthy }
+      executor: { condition: service_healthy }
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "pam.healthcheck", "token", "tcp/zenoh:7447",
+             "pam/${PAM_ROBOT:-desk}/health/predictor"]
     command:
       - serve
       - predictor
@@ -136,7 +194,13 @@ services:
 
   reflector:
     <<: *pam-service
-    depends_on: [zenoh, memory]
+    depends_on:
+      zenoh: { condition: service_healthy }
+      memory: { condition: service_healthy }
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "pam.healthcheck", "token", "tcp/zenoh:7447",
+             "pam/${PAM_ROBOT:-desk}/health/reflector"]
     command:
       - serve
       - reflector
@@ -168,7 +232,9 @@ services:
 
   executor:
     <<: *pam-service
-    depends_on: [zenoh, robot-sim]
+    healthcheck:
+      <<: *health
+      test: ["CMD", "python", "-m", "pam.healthcheck", "grpc", "127.0.0.1:50061"]
     # Its gRPC port is not published: the executor has neither token nor TLS, and whoever
     # reaches it can dispatch tasks to the robot. The predictor calls it on this network.
     command:

@@ -7,7 +7,7 @@ set -euo pipefail
 host=${1:?router hostname (the name clients connect to)}
 shift || true
 clients=("${@:-pam-gpu pam-robot pam-dashboard}")
-out="$(dirname "$0")/certs"
+out=${PAM_CERTS_DIR:-"$(dirname "$0")/certs"}
 mkdir -p "$out"
 cd "$out"
 openssl req -x509 -newkey rsa:3072 -nodes -days 825 -subj "/CN=pam-ca" -keyout ca-key.pem -out ca.pem

@@ -256,3 +256,95 @@ def test_memory_robot_sim_and_camera_come_up_and_stop(spawn, tmp_path: Path) -> 
         assert health.wait(gone(health, f"pam/{robot}/health/robot_sim"), 10)
         assert health.wait(gone(health, f"pam/{robot}/health/camera"), 10)
     assert (tmp_path / "memory-db/memory.db").exists()  # the DB lives on the named volume
+
+
+# --- health checks, start order, restarts, the router (issue 17) ---------------------------
+
+
+def _health_test(name: str) -> list[str]:
+    test = [interpolate(str(a), ENV) for a in SERVICES[name]["healthcheck"]["test"]]
+    assert test[:4] == ["CMD", "python", "-m", "pam.healthcheck"], (name, test)
+    return test[4:]
+
+
+def test_every_service_has_a_health_check_restart_and_healthy_dependencies() -> None:
+    for name, s in SERVICES.items():
+        if s.get("profiles"):
+            continue  # vllm: its image's own server
+        assert s.get("restart") in ("unless-stopped", "always", "on-failure"), name
+        kind, *args = _health_test(name)
+        assert len(args) == {"grpc": 1, "router": 1, "token": 2}[kind], (name, args)
+        if kind == "grpc":  # memory and executor: their own gRPC port
+            assert args[0].rpartition(":")[2] in {
+                a.rpartition(":")[2] for a in _flag(_command(s), "--addr")
+            }, name
+        elif kind == "token":  # the token the service declares, on the router it uses
+            assert args[0] in _flag(_command(s), "--zenoh-connect"), name
+            service = _command(s)[1]
+            assert args[1] == f"pam/{ENV['PAM_ROBOT']}/health/{service}", name
+        else:
+            assert name == "zenoh" and kind == "router", name
+        deps = s.get("depends_on") or {}
+        assert isinstance(deps, dict), f"{name}: depends_on needs conditions"
+        for dep, cond in deps.items():
+            assert cond == {"condition": "service_healthy"}, (name, dep)
+            assert "healthcheck" in SERVICES[dep], (name, dep)
+
+
+def test_the_simulated_day_starts_after_the_stack_is_listening() -> None:
+    # robot_sim owns the clock: it starts last, so the camera records and System 2 sees
+    # the whole day; every service but memory waits for the router.
+    assert set(SERVICES["robot-sim"]["depends_on"]) == {
+        "zenoh", "camera", "executor", "predictor", "reflector",
+    }  # fmt: skip
+    for name in PAM:
+        assert name == "memory" or "zenoh" in SERVICES[name]["depends_on"], name
+
+
+def test_router_runs_router_json5_from_the_stack_image() -> None:
+    z = SERVICES["zenoh"]
+    assert z["image"].startswith("${PAM_IMAGE") and z["entrypoint"][-1] == "pam.bus.router"
+    assert z["command"] == ["--config", "/etc/zenoh/router.json5"]
+
+
+def test_router_without_its_certificates_exits_2_with_one_line(tmp_path: Path) -> None:
+    port, tls = free_port(), free_port()
+    text = (DEPLOY / "zenoh/router.json5").read_text()
+    text = text.replace("/etc/zenoh/certs", str(tmp_path / "missing"))
+    text = text.replace("tcp/0.0.0.0:7447", f"tcp/127.0.0.1:{port}")
+    cfg = tmp_path / "router.json5"
+    cfg.write_text(text.replace("tls/0.0.0.0:7448", f"tls/127.0.0.1:{tls}"))
+    p = subprocess.run(
+        [sys.executable, "-m", "pam.bus.router", "--config", str(cfg)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pam: error: zenoh router: "), p.stderr
+    assert "TLS" in lines[0] and ".rs:" not in lines[0], lines[0]
+
+
+def test_router_health_check_sees_the_router_come_and_go(tmp_path: Path) -> None:
+    from pam.healthcheck import main as healthcheck
+
+    port = free_port()
+    assert healthcheck(["--timeout", "1", "router", ep(port)]) == 1
+    router = subprocess.Popen(
+        [sys.executable, "-m", "pam.bus.router", "--listen", ep(port)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert "listening" in router.stdout.readline()
+        assert healthcheck(["router", ep(port)]) == 0
+        assert healthcheck(["--timeout", "1", "token", ep(port), "pam/x/health/none"]) == 1
+        with open_session(ZenohConfig(connect=(ep(port),))) as s:
+            token = s.liveliness().declare_token("pam/x/health/thing")
+            assert healthcheck(["token", ep(port), "pam/x/health/thing"]) == 0
+            token.undeclare()
+    finally:
+        router.terminate()
+        assert router.wait(10) == 0
+    assert healthcheck(["--timeout", "1", "grpc", f"127.0.0.1:{free_port()}"]) == 1

@@ -104,7 +104,7 @@ def register(services: argparse._SubParsersAction) -> None:
             "robot_sim",
             config_from_args,
             _run,
-            usage_errors=(KeyError, ValueError),  # an unknown routine or variant
+            usage_errors=(KeyError, ValueError, FileNotFoundError),  # an unknown routine or variant
         )
     )
 
