@@ -5,7 +5,7 @@ export MUJOCO_GL ?= egl
 export HF_HUB_OFFLINE ?= 1
 export TRANSFORMERS_OFFLINE ?= 1
 
-.PHONY: bootstrap test lint demo memory-walkthrough proto bench clean
+.PHONY: bootstrap test lint demo memory-walkthrough proto bench clean compose-smoke
 
 bootstrap:
 	@./scripts/bootstrap.sh
@@ -29,8 +29,14 @@ memory-walkthrough: bootstrap
 proto: bootstrap
 	$(PY) -m pam.protogen
 
+# deploy/compose.yaml for real: build the image, bring the CPU stack up in containers,
+# one simulated day (the predictor killed mid-day), SIGTERM stop, teardown. Needs podman or
+# a Docker engine; prints each step's time (deploy/compose_smoke.py).
+compose-smoke:
+	@./deploy/compose_smoke.sh
+
 bench: bootstrap
 	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) .venv-compose .pytest_cache .ruff_cache

@@ -21,10 +21,11 @@ ARG EXTRAS=sim,embed
 ENV PYTHONUNBUFFERED=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ROOT_USER_ACTION=ignore \
     MUJOCO_GL=egl HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1
 # EGL for headless MuJoCo renders (robot_sim), with Mesa's software renderer for a machine
-# without a GPU; nothing else is needed at runtime.
+# without a GPU; OpenMP and quadmath, which Pinocchio's wheels (the executor's arm) link
+# against without shipping them. Nothing else is needed at runtime.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends libegl1 libgles2 libgl1 libglib2.0-0 \
-       libgl1-mesa-dri \
+       libgl1-mesa-dri libgomp1 libquadmath0 \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/pam
 # The dependencies first, from pyproject.toml alone (an empty package stands in for src),

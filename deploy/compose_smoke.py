@@ -1,0 +1,296 @@
+"""The compose deployment, run for real (``make compose-smoke``; deploy/compose_smoke.sh).
+
+Steps, each timed: make the local base (deploy/make_base.sh) unless PAM_BASE_IMAGE names
+one; build the image; bad input (the router without its TLS certificates, robot-sim with an
+unknown routine: each exits 2 with a one-line reason, printed here); bring the CPU profile
+up in depends_on order, waiting for every health check; one simulated day, killing the
+predictor's container (SIGKILL) mid-day: it is restarted and healthy again and the day goes
+on; the reflector wrote a new memory version and the day's recording is in the ``runs``
+volume; ``compose stop`` (SIGTERM): every container exited 0; ``compose down -v``.
+
+Engines: podman with podman-compose, or docker with docker compose. Exit 0 when every step
+passed, 1 when a check failed (with its reason), 2 for bad usage, 3 when the engine
+cannot start a container here (nothing tested).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import yaml
+
+DEPLOY = Path(__file__).resolve().parent
+ROOT = DEPLOY.parent
+PROJECT = "pam"
+LOCAL_BASE = "localhost/pam-base:3.12"
+steps: list[tuple[str, float]] = []
+
+
+class Failed(Exception):
+    """A check of the smoke test failed: its one-line reason."""
+
+
+class NoEngine(Exception):
+    """The engine cannot start a container on this machine (exit 3: nothing was tested)."""
+
+
+def say(msg: str) -> None:
+    print(f"compose-smoke: {msg}", flush=True)
+
+
+def run(cmd: list[str], *, check: bool = True, timeout: float = 900, **kw) -> str:
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
+    if check and p.returncode != 0:
+        tail = (p.stderr or p.stdout).strip().splitlines()[-3:]
+        raise Failed(f"`{' '.join(cmd[:4])} ...` exited {p.returncode}: {' | '.join(tail)}")
+    return p.stdout
+
+
+def wait_for(what: str, cond: Callable[[], bool], timeout: float, every: float = 2.0) -> None:
+    end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > end:
+            raise Failed(f"timed out after {timeout:.0f} s waiting for {what}")
+        time.sleep(every)
+
+
+class Step:
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __enter__(self) -> Step:
+        self.t0 = time.monotonic()
+        say(f"== {self.name}")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        dt = time.monotonic() - self.t0
+        steps.append((self.name, dt))
+        say(f"   {self.name}: {dt:.1f} s{' (failed)' if exc[0] else ''}")
+
+
+class Engine:
+    """The container engine and its compose front end, for project ``pam``."""
+
+    def __init__(self, kind: str, env: dict[str, str]) -> None:
+        self.kind, self.env = kind, env
+        here = Path(sys.executable).parent
+        self.compose_cmd = (
+            [str(here / "podman-compose")] if kind == "podman" else ["docker", "compose"]
+        )
+
+    def __call__(self, *args: str, **kw) -> str:
+        return run([self.kind, *args], env=self.env, **kw)
+
+    def compose(self, *args: str, env: dict[str, str] | None = None, **kw) -> str:
+        cmd = [*self.compose_cmd, "-p", PROJECT, "-f", str(DEPLOY / "compose.yaml"), *args]
+        return run(cmd, env={**self.env, **(env or {})}, cwd=DEPLOY, **kw)
+
+    def container(self, service: str) -> str:
+        ids = self(
+            "ps", "-a", "-q",
+            "--filter", f"label=com.docker.compose.project={PROJECT}",
+            "--filter", f"label=com.docker.compose.service={service}",
+        ).split()  # fmt: skip
+        if not ids:
+            raise Failed(f"no container for service {service}")
+        return ids[0]
+
+    def state(self, service: str) -> dict:
+        return json.loads(self("inspect", self.container(service)))[0]["State"]
+
+    def healthy(self, service: str) -> bool:
+        state = self.state(service)
+        if state.get("Status") != "running":
+            raise Failed(f"{service} is {state.get('Status')} (exit {state.get('ExitCode')}): "
+                         f"{self.last_line(service)}")  # fmt: skip
+        if self.kind == "podman":  # no systemd timers here to run the checks: run them now
+            p = subprocess.run(["podman", "healthcheck", "run", self.container(service)],
+                               env=self.env, capture_output=True, text=True, timeout=60)  # fmt: skip
+            return p.returncode == 0
+        return (state.get("Health") or {}).get("Status") == "healthy"
+
+    def logs(self, service: str) -> str:
+        p = subprocess.run([self.kind, "logs", self.container(service)], env=self.env,
+                           capture_output=True, text=True, timeout=60)  # fmt: skip
+        return p.stdout + p.stderr
+
+    def last_line(self, service: str) -> str:
+        lines = [ln for ln in self.logs(service).splitlines() if ln.strip()]
+        errors = [ln for ln in lines if "error" in ln.lower()]
+        return (errors or lines or ["(empty log)"])[-1].strip()
+
+
+def tiers(config: dict, services: list[str]) -> list[list[str]]:
+    """The services in start order: each tier depends only on the tiers before it."""
+    deps = {s: set(config["services"][s].get("depends_on") or ()) & set(services) for s in services}
+    out, done = [], set()
+    while len(done) < len(services):
+        tier = sorted(s for s in services if s not in done and deps[s] <= done)
+        if not tier:
+            raise Failed(f"depends_on has a cycle among {sorted(set(services) - done)}")
+        out.append(tier)
+        done |= set(tier)
+    return out
+
+
+def bad_input(eng: Engine, service: str, env: dict[str, str], why: str) -> None:
+    """``compose run`` ``service`` with a wrong variable: it must exit 2 with one line."""
+    p = subprocess.run(
+        [*eng.compose_cmd, "-p", PROJECT, "-f", str(DEPLOY / "compose.yaml"),
+         "run", "--rm", "--no-deps", service],
+        env={**eng.env, **env}, cwd=DEPLOY, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    lines = [ln.strip() for ln in (p.stdout + p.stderr).splitlines() if "pam: error:" in ln]
+    if not lines:
+        raise Failed(f"{why}: {service} printed no 'pam: error:' line (exit {p.returncode})")
+    say(f"   {why}: {service} says: {lines[0]}")
+    if p.returncode != 2:
+        raise Failed(f"{why}: {service} exited {p.returncode}, not 2")
+
+
+def memory_versions(eng: Engine, user: str) -> tuple[int, str]:
+    """How many versions ``user``'s memories have in all (asked inside the memory
+    container) and who wrote the latest ones."""
+    out = eng("exec", eng.container("memory"), "pam", "memory", "--addr", "127.0.0.1:50051",
+              "--json", "list", user)  # fmt: skip
+    rows = json.loads(out or "[]")
+    total = sum(int(r["latest"]["version"]) for r in rows)
+    return total, ", ".join(
+        sorted(
+            {f"{r['name']}@{r['latest']['version']} by {r['latest'].get('author')}" for r in rows}
+        )
+    )
+
+
+def recordings(eng: Engine) -> list[str]:
+    """Files under /runs/recorded in the ``runs`` volume, read through the volume's mount."""
+    vol = json.loads(eng("volume", "inspect", f"{PROJECT}_runs"))[0]["Mountpoint"]
+    base = Path(vol) / "recorded"
+    return sorted(str(p.relative_to(base)) for p in base.rglob("*") if p.is_file())
+
+
+def smoke(args: argparse.Namespace, eng: Engine) -> None:
+    env = eng.env
+    if not args.base:
+        with Step("base image (deploy/make_base.sh)"):
+            if subprocess.run([eng.kind, "image", "exists", LOCAL_BASE], env=env).returncode:
+                run([str(DEPLOY / "make_base.sh"), LOCAL_BASE], env=env, timeout=1800)
+            else:
+                say(f"   {LOCAL_BASE} is already there")
+    base = args.base or LOCAL_BASE
+    probe = subprocess.run([eng.kind, "run", "--rm", base, "true"], env=env, capture_output=True,
+                           text=True, timeout=300)  # fmt: skip
+    if probe.returncode != 0:
+        raise NoEngine(f"{eng.kind} cannot start a container from {base}: "
+                       f"{(probe.stderr.strip().splitlines() or [''])[-1]}")  # fmt: skip
+    with Step("build the image"):
+        eng("build", "-f", str(DEPLOY / "Dockerfile"), "--target", "base", "--build-arg", f"BASE={base}",
+            "-t", env["PAM_IMAGE"], str(ROOT), timeout=3600)  # fmt: skip
+        size = eng("image", "inspect", "--format", "{{.Size}}", env["PAM_IMAGE"]).strip()
+        say(f"   {env['PAM_IMAGE']}: {int(size) / 1e9:.2f} GB")
+    certs = Path(tempfile.mkdtemp(prefix="pam-certs-"))
+    empty = Path(tempfile.mkdtemp(prefix="pam-nocerts-"))
+    run([str(DEPLOY / "zenoh/make_certs.sh"), "zenoh"], env={**env, "PAM_CERTS_DIR": str(certs)})
+    for d in (certs, empty):
+        d.chmod(0o755)  # the container's user (uid 10001) reads them
+    for f in certs.iterdir():
+        f.chmod(0o644)
+    env["PAM_ZENOH_CERTS"] = str(certs)
+    eng.compose("down", "-v", check=False)  # whatever an earlier run left
+    with Step("bad input"):
+        bad_input(eng, "zenoh", {"PAM_ZENOH_CERTS": str(empty)}, "no TLS certificate")
+        bad_input(eng, "robot-sim", {"PAM_ROUTINE": "no_such_routine"}, "unknown routine")
+    config = yaml.safe_load(eng.compose("config"))
+    services = sorted(s for s, c in config["services"].items() if not c.get("profiles"))
+    with Step("up and healthy"):
+        for tier in tiers(config, services):
+            eng.compose("up", "-d", "--no-deps", *tier)
+            for s in tier:
+                wait_for(f"{s} to be healthy", lambda s=s: eng.healthy(s), args.health_timeout)
+                say(f"   {s}: healthy")
+    v0, _ = memory_versions(eng, env["PAM_USER"])
+    with Step("a simulated day, the predictor killed mid-day"):
+        time.sleep(args.kill_after)
+        if memory_versions(eng, env["PAM_USER"])[0] != v0:
+            raise Failed("the day ended before the kill: lower --rate or --kill-after")
+        pid = eng.state("predictor")["Pid"]
+        os.kill(pid, 9)
+        say(f"   killed the predictor (pid {pid}) with SIGKILL")
+        wait_for("the predictor to be restarted", lambda: eng.state("predictor").get("Pid") not in (0, pid), 60, 1)  # fmt: skip
+        wait_for("the predictor to be healthy again", lambda: eng.healthy("predictor"), 180)
+        say("   the predictor is back and healthy")
+        user = env["PAM_USER"]
+        wait_for("a new memory version", lambda: memory_versions(eng, user)[0] > v0, args.day_timeout, 5)  # fmt: skip
+        v1, latest = memory_versions(eng, user)
+        say(f"   memory of {user}: {v0} -> {v1} versions ({latest})")
+        files = recordings(eng)
+        if not files:
+            raise Failed("no recording under /runs/recorded in the runs volume")
+        say(f"   runs volume: {len(files)} files under recorded/, e.g. {files[0]}")
+    with Step("stop (SIGTERM), every container exits 0"):
+        eng.compose("stop", timeout=300)
+        bad = []
+        for s in services:
+            st = eng.state(s)
+            say(f"   {s}: {st.get('Status')}, exit {st.get('ExitCode')}")
+            if st.get("ExitCode") != 0:
+                bad.append(f"{s} exited {st.get('ExitCode')}: {eng.last_line(s)}")
+        if bad:
+            raise Failed("; ".join(bad))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--engine", choices=("podman", "docker"), default=None)
+    p.add_argument("--base", default=os.environ.get("PAM_BASE_IMAGE"), help="base image")
+    p.add_argument("--rate", default=os.environ.get("PAM_SIM_RATE", "3"), help="sim rate")
+    p.add_argument("--kill-after", type=float, default=15, help="seconds into the day")
+    p.add_argument("--health-timeout", type=float, default=300)
+    p.add_argument("--day-timeout", type=float, default=600)
+    p.add_argument("--keep", action="store_true", help="leave the stack up (no down -v)")
+    args = p.parse_args(argv)
+    kind = args.engine or ("podman" if shutil.which("podman") else "docker")
+    env = dict(os.environ, PAM_DAYS="1", PAM_SIM_RATE=str(args.rate))
+    env.setdefault("PAM_IMAGE", "localhost/pam:latest")
+    env.setdefault("PAM_USER", "alice")
+    if kind == "podman":
+        env.setdefault("CONTAINERS_CONF", str(DEPLOY / "podman/containers.conf"))
+    eng = Engine(kind, env)
+    t0 = time.monotonic()
+    status = 0
+    try:
+        smoke(args, eng)
+    except NoEngine as exc:
+        say(f"SKIPPED: {exc}")
+        return 3
+    except (Failed, subprocess.TimeoutExpired) as exc:
+        say(f"FAILED: {exc}")
+        status = 1
+    finally:
+        logs = ROOT / "runs/compose-smoke"
+        logs.mkdir(parents=True, exist_ok=True)
+        for s in ("zenoh", "memory", "robot-sim", "camera", "executor", "predictor", "reflector"):
+            with contextlib.suppress(Failed):
+                (logs / f"{s}.log").write_text(eng.logs(s))
+        if not args.keep:
+            with Step("down -v"):
+                eng.compose("down", "-v", check=False, timeout=300)
+    say("times: " + ", ".join(f"{n} {t:.0f} s" for n, t in steps))
+    say(f"{'passed' if status == 0 else 'failed'} in {time.monotonic() - t0:.0f} s "
+        f"(container logs in {logs.relative_to(ROOT)})")  # fmt: skip
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
