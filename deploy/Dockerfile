@@ -28,15 +28,18 @@ RUN apt-get update \
        libgl1-mesa-dri libgomp1 libquadmath0 \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/pam
-# The dependencies first, from pyproject.toml alone (an empty package stands in for src),
-# so that a change of the source reinstalls only pam itself. The pip cache is a build
-# cache mount: a rebuild after a dependency change downloads only what changed.
-COPY pyproject.toml README.md ./
+# The dependencies first, from pyproject.toml alone (an empty package and README stand in
+# for src and the real README), so that a change of the source or the docs reinstalls only
+# pam itself. The pip cache is a build cache mount: a rebuild after a dependency change
+# downloads only what changed (where the index's answers may be cached).
+COPY pyproject.toml ./
 RUN --mount=type=cache,target=/root/.cache/pip \
-    mkdir -p src/pam && touch src/pam/__init__.py \
-    && pip install ".[${EXTRAS}]" "setuptools>=69" && pip uninstall -y pam && rm -rf src build
+    mkdir -p src/pam && touch src/pam/__init__.py README.md \
+    && pip install ".[${EXTRAS}]" "setuptools>=69" && pip uninstall -y pam \
+    && rm -rf src build README.md
 # pam and the services build with the setuptools installed above (no isolated build env to
 # download each time).
+COPY README.md ./
 COPY src ./src
 RUN pip install --no-cache-dir --no-deps --no-build-isolation . && rm -rf build
 # Every service package present in the tree (memory, robot_sim, camera, executor,

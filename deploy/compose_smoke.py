@@ -2,7 +2,8 @@
 
 Steps, each timed: make the local base (deploy/make_base.sh) unless PAM_BASE_IMAGE names
 one; build the image; bad input (the router without its TLS certificates, robot-sim with an
-unknown routine: each exits 2 with a one-line reason, printed here); bring the CPU profile
+unknown routine: each exits 2 with a one-line reason, printed here; the router's TLS port
+taken on the host: the engine refuses to start it, its line printed too); bring the CPU profile
 up in depends_on order, waiting for every health check; one simulated day, killing the
 predictor's container (SIGKILL) mid-day: it is restarted and healthy again and the day goes
 on; the reflector wrote a new memory version and the day's recording is in the ``runs``
@@ -20,6 +21,7 @@ import contextlib
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -159,6 +161,25 @@ def bad_input(eng: Engine, service: str, env: dict[str, str], why: str) -> None:
         raise Failed(f"{why}: {service} exited {p.returncode}, not 2")
 
 
+def port_taken(eng: Engine) -> None:
+    """The router's TLS port already taken on the host: the engine refuses to start it."""
+    with socket.socket() as held:
+        held.bind(("0.0.0.0", 0))
+        held.listen()
+        port = held.getsockname()[1]
+        p = subprocess.run(
+            [*eng.compose_cmd, "-p", PROJECT, "-f", str(DEPLOY / "compose.yaml"),
+             "up", "-d", "--no-deps", "zenoh"],
+            env={**eng.env, "PAM_ZENOH_TLS_PORT": str(port)}, cwd=DEPLOY,
+            capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+    eng.compose("down", "-v", check=False)
+    lines = [ln.strip() for ln in (p.stdout + p.stderr).splitlines() if "already in use" in ln]
+    if not lines:
+        raise Failed(f"port {port} taken: zenoh started anyway or said nothing about it")
+    say(f"   port taken: the engine says: {lines[0]}")
+
+
 def memory_versions(eng: Engine, user: str) -> tuple[int, str]:
     """How many versions ``user``'s memories have in all (asked inside the memory
     container) and who wrote the latest ones."""
@@ -203,14 +224,16 @@ def smoke(args: argparse.Namespace, eng: Engine) -> None:
     empty = Path(tempfile.mkdtemp(prefix="pam-nocerts-"))
     run([str(DEPLOY / "zenoh/make_certs.sh"), "zenoh"], env={**env, "PAM_CERTS_DIR": str(certs)})
     for d in (certs, empty):
-        d.chmod(0o755)  # the container's user (uid 10001) reads them
-    for f in certs.iterdir():
-        f.chmod(0o644)
+        d.chmod(0o755)
+    for f in certs.iterdir():  # as deploy/README.md says: the image's user reads the key
+        f.chmod(0o644 if not f.name.endswith("-key.pem") else 0o600)
+    os.chown(certs / "router-key.pem", 10001, -1)
     env["PAM_ZENOH_CERTS"] = str(certs)
     eng.compose("down", "-v", check=False)  # whatever an earlier run left
     with Step("bad input"):
         bad_input(eng, "zenoh", {"PAM_ZENOH_CERTS": str(empty)}, "no TLS certificate")
         bad_input(eng, "robot-sim", {"PAM_ROUTINE": "no_such_routine"}, "unknown routine")
+        port_taken(eng)
     config = yaml.safe_load(eng.compose("config"))
     services = sorted(s for s, c in config["services"].items() if not c.get("profiles"))
     with Step("up and healthy"):

@@ -348,3 +348,31 @@ def test_router_health_check_sees_the_router_come_and_go(tmp_path: Path) -> None
         router.terminate()
         assert router.wait(10) == 0
     assert healthcheck(["--timeout", "1", "grpc", f"127.0.0.1:{free_port()}"]) == 1
+
+
+def test_image_builds_from_a_base_argument_and_the_cpu_extras() -> None:
+    build = COMPOSE["x-pam-service"]["build"]
+    assert build["target"] == "base" and build["dockerfile"] == "deploy/Dockerfile"
+    assert interpolate(build["args"]["BASE"], ENV) == "python:3.12-slim"
+    dockerfile = (DEPLOY / "Dockerfile").read_text()
+    assert "ARG BASE=python:3.12-slim\nFROM ${BASE} AS base" in dockerfile
+    extras = re.search(r"^ARG EXTRAS=(\S+)$", dockerfile, re.M).group(1).split(",")
+    import tomllib
+
+    optional = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]
+    assert set(extras) <= set(optional) and "lerobot" not in extras  # lerobot: its own target
+    assert not any("lerobot" in d for e in extras for d in optional[e])
+    assert any(d.startswith("torch") for d in optional["embed"])  # the embedded System 2
+
+
+def test_an_unknown_routine_in_the_compose_variables_is_exit_2_with_one_line() -> None:
+    cmd = [a if a != ENV["PAM_ROUTINE"] else "no_such_routine" for a in _command(PAM["robot-sim"])]
+    cmd = [a for a in cmd if a != "--hold"][:4]  # serve robot_sim --routine no_such_routine
+    p = subprocess.run(
+        [sys.executable, "-m", "pam.cli.main", *cmd], capture_output=True, text=True, timeout=60
+    )
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no routine file 'no_such_routine'" in lines[0], p.stderr
