@@ -102,3 +102,96 @@ def test_ranks_every_task_that_is_due():
     # Both rules match the same caption equally: the first in memory order leads, and the
     # other stays available to the decision step should the first be vetoed.
     assert out.task_index == T3 and out.alternatives == (T2,)
+
+
+def _rule_seen_for(trigger, task, span_s):
+    """A rule whose provenance says the person acted ``span_s`` after its cue."""
+    from pam.memory import Rule
+    from pam.memory.model import Provenance, RuleMeta
+
+    prov = Provenance(day=1, t_start_s=10.0, t_end_s=10.0 + span_s, reflection="test", cue=trigger)
+    return Rule(trigger, CAT[task].action, meta=RuleMeta(provenance=(prov,)))
+
+
+def _scene(t, place, *, touched=False):
+    from pam.perception import ObjectSeen, SceneState
+
+    return SceneState(t=t, posture="seated", objects=(ObjectSeen("bowl", place, touched),))
+
+
+def _day(p, events, scene, until):
+    """Task index per tick 0..until, with the tracker report ``scene(t)``."""
+    out = []
+    for t in range(until + 1):
+        window = Observation(t=t, events=tuple(e for e in events if e.t <= t), state=scene(t))
+        out.append(p.predict(window).task_index)
+    return out
+
+
+def test_a_fired_task_stays_due_as_long_as_its_evidence_says_and_the_scene_agrees():
+    from pam.memory import ListMemory
+
+    lst = ListMemory(rules=(_rule_seen_for("Person pushes the bowl aside", T5, 25.0),))
+    events = [ev(5, "Person pushes the empty bowl aside")]
+    got = _day(EmbeddedPredictor(CAT, lst), events, lambda t: _scene(t, "desk"), 45)
+    # Cued at 5 s, due for 25 s of evidence plus slack, although the cue left the window at 14 s.
+    assert got[:5] == [NO_ACT] * 5
+    assert set(got[5 : 5 + 25]) == {T5}
+    assert set(got[5 + 25 + 4 :]) == {NO_ACT}
+
+
+def test_a_held_task_is_released_when_the_person_starts_doing_it():
+    from pam.memory import ListMemory
+
+    lst = ListMemory(rules=(_rule_seen_for("Person pushes the bowl aside", T5, 40.0),))
+    events = [ev(5, "Person pushes the empty bowl aside")]
+    # The tracker sees the person take the bowl at 20 s: the help is no longer due.
+    got = _day(
+        EmbeddedPredictor(CAT, lst), events, lambda t: _scene(t, "desk", touched=t >= 20), 30
+    )
+    assert set(got[5:20]) == {T5} and set(got[20:]) == {NO_ACT}
+    # An event of the person putting it back releases it too (no tracker at all here).
+    events2 = [*events, ev(18, "Person puts the bowl back on the shelf")]
+    got2 = _day(EmbeddedPredictor(CAT, lst), events2, lambda t: None, 40)
+    assert got2[17] == T5 and set(got2[28:]) == {NO_ACT}
+
+
+def test_a_rule_without_evidence_is_not_held():
+    from pam.memory import ListMemory, Rule
+
+    lst = ListMemory(rules=(Rule("Person pushes the bowl aside", CAT[T5].action),))
+    events = [ev(5, "Person pushes the empty bowl aside")]
+    got = _day(EmbeddedPredictor(CAT, lst), events, lambda t: _scene(t, "desk"), 30)
+    assert got[13] == T5 and set(got[15:]) == {NO_ACT}
+
+
+def test_the_most_recent_cue_leads():
+    from pam.memory import ListMemory, Rule
+
+    lst = ListMemory(
+        rules=(
+            Rule("Person starts pouring cereal into the bowl", CAT[T2].action),
+            Rule("Person finishes pouring cereal", CAT[T3].action),
+        )
+    )
+    events = [ev(2, "Person begins to pour the cereal into the bowl")]
+    p = EmbeddedPredictor(CAT, lst)
+    assert tick(p, 3, events).task_index == T2
+    # The later cue is the fresher need, whatever the scores; the earlier stays available.
+    out = tick(p, 8, [*events, ev(7, "Person is done pouring the cereal")])
+    assert out.task_index == T3 and out.alternatives == (T2,)
+
+
+def test_a_released_task_is_not_held_again_on_its_old_cue():
+    from pam.memory import ListMemory
+
+    lst = ListMemory(rules=(_rule_seen_for("Person pushes the bowl aside", T5, 40.0),))
+    events = [ev(5, "Person pushes the empty bowl aside")]
+
+    def scene(t):  # taken at 8 s, put down again at 10 s, still in the cue's window
+        return _scene(t, "desk", touched=8 <= t < 10)
+
+    got = _day(EmbeddedPredictor(CAT, lst), events, scene, 30)
+    assert got[5:8] == [T5] * 3
+    assert got[10:14] == [T5] * 4  # the cue itself is still in the window
+    assert set(got[14:]) == {NO_ACT}  # but it holds the task no longer

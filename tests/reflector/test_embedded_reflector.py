@@ -318,3 +318,29 @@ def test_feedback_that_changes_nothing_is_reported_unused(routine):
 def test_no_feedback_reports_nothing(day1, routine):
     result = EmbeddedReflector("list", routine.catalog).reflect(day1.observation(), None)
     assert result.unused_feedback == () and "feedback" not in result.reasoning
+
+
+def test_each_cue_records_how_long_help_stayed_useful(day1, fsm_reflector):
+    """The provenance spans from the cue to the person's own move (the predictor holds a
+    task that long at most); a leftover's, until the person left the desk."""
+    m = fsm_reflector.reflect(day1.observation(), None).memory
+    own = {
+        day1.catalog.index_of(
+            f"Pick up the {a.objects[0].replace('_', ' ')} and place it {TAKEOVER[a.kind]}."
+        ): a.t_start
+        for a in day1.truth.actions
+        if a.actor == "person" and a.kind in TAKEOVER and a.objects
+    }
+    left = max(a.t_start for a in day1.truth.actions if a.kind in ("stand_up", "leave"))
+    spans = {}
+    for _, rule in m.iter_rules():
+        task = day1.catalog.index_of(rule.action)
+        for p in rule.meta.provenance:
+            assert p.t_start_s <= p.t_end_s
+            spans[task] = max(spans.get(task, 0.0), p.t_end_s)
+    for task, end in spans.items():
+        # Read from the tracker, which may see a move up to a few seconds off the truth.
+        limit = own.get(task, left)
+        assert abs(end - limit) < 8.0, (day1.catalog[task].id, end, limit)
+    leftovers = [k for k in spans if k not in own]
+    assert leftovers and all(spans[k] > left - 8.0 for k in leftovers)

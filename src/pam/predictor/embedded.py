@@ -11,7 +11,24 @@ memory semantics as the prompts:
 - List memory: every rule, everywhere, on an ordinary match.
 - No memory: only generic common sense (``generic_memory``), on a strong match.
 
-Among the rules that match, the best score wins; the action must be a catalogue task.
+Among the rules that match (the action must be a catalogue task) and the tasks still due,
+the one whose cue came last wins; the others follow as alternatives (the decision step takes
+the first the safety rules allow).
+
+A task whose rule fired stays due after its cue has left the window, as a VLM would still
+see it in its frames, while all of these hold (``_Due``):
+
+- no longer than the rule's own evidence says help stayed useful: the longest span from a
+  cue to the person acting in its provenance, plus ``HOLD_SLACK_S`` (a rule without
+  provenance is not held at all, so hand-written and baseline memories behave as before);
+- the tracker still sees the task's object where it was when the cue fired (not yet where
+  the task would put it), and nobody holds or touches it (the person has not started
+  doing it); a person seated when the cue fired is still seated;
+- no later event has the person taking, putting back or throwing away that object.
+
+A released task is not held again on a cue older than its release. Candidates are ranked
+by the time of their cue, the most recent first (the freshest need, as the paper's labels
+rank overlapping windows), then by score.
 Hard safety rules are not applied here: ``SafetyFilter`` applies them to every backend.
 """
 
@@ -25,14 +42,41 @@ from pam.memory.catalog import NO_ACT, TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory, Rule
 from pam.perception import Observation, SceneEvent
 from pam.perception.timeline import SETTLE_S, SIGNATURE_AFTER_S, SIGNATURE_BEFORE_S, Timeline
-from pam.predictor.cues import Vocabulary
+from pam.predictor.cues import Vocabulary, profile_event
 from pam.predictor.matcher import DEFAULT_THRESHOLD, TriggerMatcher
 from pam.predictor.prediction import Prediction
+from pam.predictor.safety import destination
 from pam.predictor.window import WINDOW_S
 
 # Near-verbatim: the upper part of the measured paraphrase scores (0.48-0.97, see
 # pam.predictor.matcher); used where the prompts say "only if clearly appropriate".
 STRONG_THRESHOLD = 0.8
+# A fired task stays due this much longer than its rule's evidence says help was useful
+# (events are reported up to 3 s late), and never longer than HOLD_MAX_S after its cue.
+HOLD_SLACK_S = 3.0
+HOLD_MAX_S = 60.0
+# Event classes in which the person does a task's move themselves.
+_DOING = frozenset({"take", "store", "trash"})
+
+
+def hold_span(rule: Rule) -> float:
+    """How long after its cue ``rule``'s task stays due at most: the longest span from a cue
+    to the person acting that its provenance records, plus slack; 0 without provenance."""
+    spans = [p.t_end_s - p.t_start_s for p in (rule.meta.provenance if rule.meta else ())]
+    if not spans:
+        return 0.0
+    return min(HOLD_MAX_S, max(spans) + HOLD_SLACK_S)
+
+
+@dataclass(frozen=True)
+class _Due:
+    """A task whose rule fired: until when it may stay due, and the scene it fired in."""
+
+    cue_t: float
+    until: float
+    reason: str
+    place: str | None  # where the tracker saw the task's object when the cue fired
+    seated: bool  # whether the tracker saw the person seated then
 
 
 def generic_memory(catalog: TaskCatalog) -> ListMemory:
@@ -95,6 +139,9 @@ class EmbeddedPredictor:
         self._signatures: dict[int, frozenset] = {}
         self._sig_cache: dict[tuple[float, str], frozenset] = {}  # final signatures, per day
         self._fresh: dict[tuple[float, str], frozenset] = {}
+        self._due: dict[int, _Due] = {}  # fired tasks that may stay due
+        self._released: dict[int, float] = {}  # task -> when its hold last ended
+        self._spans: dict[int, float] = {}  # rule position -> its hold span
         self.calls = 0
         self.set_memory(memory)
 
@@ -107,6 +154,8 @@ class EmbeddedPredictor:
         with self._lock:
             self._memory = memory
             self._matcher.set_memory(memory if memory is not None else generic_memory(self.catalog))
+            self._spans = {k: hold_span(r) for k, (_, _, r) in enumerate(self._matcher.rules)}
+            self._due.clear()
             if isinstance(memory, FsmMemory):
                 if self._state not in memory.state_ids:
                     self._state = memory.initial_state
@@ -117,6 +166,8 @@ class EmbeddedPredictor:
         with self._lock:
             self._last_t = -math.inf
             self._sig_cache.clear()
+            self._due.clear()
+            self._released.clear()
             self._state = (
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
@@ -135,8 +186,9 @@ class EmbeddedPredictor:
             self._signatures = self._changes(window, recent)
             if isinstance(self._memory, FsmMemory):
                 self._follow_transitions([e for e in recent if e.t > self._last_t])
+            self._release(window, [e for e in recent if e.t > self._last_t])
             self._last_t = max(self._last_t, window.t)
-            return self._decide(recent)
+            return self._decide(recent, window)
 
     def _changes(self, window: Observation, recent: list[SceneEvent]) -> dict[int, frozenset]:
         """What the tracker saw change around each recent event (when the memory can use it).
@@ -190,15 +242,45 @@ class EmbeddedPredictor:
             elif best_elsewhere is not None:
                 self._state = best_elsewhere[1]
 
-    def _decide(self, recent: list[SceneEvent]) -> Prediction:
+    def _object_place(self, index: int, window: Observation) -> tuple[str | None, bool]:
+        """Where the tracker sees task ``index``'s object now, and whether it is held."""
+        if window.state is None:
+            return None, False
+        key = self.catalog[index].object
+        held = any(self.vocab.key(h) == key for h in window.state.held)
+        for o in window.state.objects:
+            if self.vocab.key(o.name) == key:
+                return o.place, held or o.place == "hand"
+        return None, held
+
+    def _release(self, window: Observation, new_events: list[SceneEvent]) -> None:
+        """Drop the fired tasks that are no longer due (see the module docstring)."""
+        if not self._due:
+            return
+        doing = [p for p in (profile_event(e, self.vocab) for e in new_events) if not p.by_robot]
+        doing = [p for p in doing if p.groups & _DOING]
+        for k, due in list(self._due.items()):
+            place, held = self._object_place(k, window)
+            obj = self.catalog[k].object
+            seated = window.state is not None and window.state.posture == "seated"
+            if (
+                window.t > due.until
+                or held
+                or (due.place is not None and place is not None and place != due.place)
+                or (due.seated and window.state is not None and not seated)
+                or any(obj in p.objects for p in doing)
+            ):
+                del self._due[k]
+                self._released[k] = window.t
+
+    def _decide(self, recent: list[SceneEvent], window: Observation) -> Prediction:
         cfg = self.config
         observation = recent[-1].caption if recent else "Nothing new happened in the last seconds."
-        if not recent:
+        if not recent and not self._due:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
-        found: dict[int, tuple[float, str]] = {}  # task -> its best score and why
-        for (state, _, rule), m in zip(
-            self._matcher.rules, self._matcher.match_rules(recent, self._sigs(recent)), strict=True
-        ):
+        found: dict[int, tuple[float, float, str]] = {}  # task -> its cue's time, score, why
+        matches = self._matcher.match_rules(recent, self._sigs(recent))
+        for pos, ((state, _, rule), m) in enumerate(zip(self._matcher.rules, matches, strict=True)):
             if self._memory is None:
                 need, where = cfg.strong_threshold, "common sense"
             elif isinstance(self._memory, FsmMemory):
@@ -214,26 +296,50 @@ class EmbeddedPredictor:
             index = self.catalog.index_of(rule.action)
             if index is None:
                 continue
-            if index not in found or m.score > found[index][0]:
+            cue_t = recent[m.caption_index].t
+            if index not in found or (cue_t, m.score) > found[index][:2]:
                 reason = f"{where}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
-                found[index] = (m.score, reason)
-        if not found:
+                found[index] = (cue_t, m.score, reason)
+            self._hold(index, cue_t, self._spans.get(pos, 0.0), window)
+        rank = {k: (v[0], v[1]) for k, v in found.items()}
+        for k, due in self._due.items():
+            rank.setdefault(k, (due.cue_t, -math.inf))
+        if not rank:
             where = f" in phase {self._state}" if self._state else ""
             return Prediction.no_act(observation=observation, reasoning=f"no rule fires{where}")
-        ranked = sorted(found, key=lambda k: -found[k][0])
+        order = sorted(rank, key=lambda k: (-rank[k][0], -rank[k][1]))
+        top = order[0]
+        if top in found:
+            why = found[top][2]
+        else:
+            due = self._due[top]
+            why = f"still due {window.t - due.cue_t:.0f} s after {due.reason}"
         return Prediction(
-            observation=observation,
-            reasoning=found[ranked[0]][1],
-            task_index=ranked[0],
-            alternatives=tuple(ranked[1:]),
+            observation=observation, reasoning=why, task_index=top, alternatives=tuple(order[1:])
         )
+
+    def _hold(self, index: int, cue_t: float, span: float, window: Observation) -> None:
+        """Keep task ``index`` due after its cue at ``cue_t`` (for ``span`` s at most)."""
+        if span <= 0 or cue_t < self._released.get(index, -math.inf):
+            return
+        old = self._due.get(index)
+        if old is not None and old.cue_t >= cue_t:
+            return
+        place, held = self._object_place(index, window)
+        if held or (place is not None and place == destination(self.catalog[index].location)):
+            return
+        seated = window.state is not None and window.state.posture == "seated"
+        self._due[index] = _Due(cue_t, cue_t + span, f"a cue at {cue_t:.0f} s", place, seated)
 
 
 __all__ = [
     "NO_ACT",
+    "HOLD_MAX_S",
+    "HOLD_SLACK_S",
     "STRONG_THRESHOLD",
     "WINDOW_S",
     "EmbeddedConfig",
     "EmbeddedPredictor",
     "generic_memory",
+    "hold_span",
 ]

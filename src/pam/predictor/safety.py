@@ -33,6 +33,11 @@ _DESTINATION: dict[str, str] = {
 }
 
 
+def destination(location: str) -> str | None:
+    """The place (one of ``PLACES``) a catalogue location leaves an object in, or None."""
+    return _DESTINATION.get(location)
+
+
 @dataclass(frozen=True)
 class SceneFacts:
     """What the scene says right now, keyed by catalogue object names (``Task.object``).

@@ -20,7 +20,9 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    transport that ends as the event is reported), and not one in which the person is busy
    with the rule's own object (same-object triggers are forbidden; letting go of it, as
    after using it, is allowed for putting it away). The rule goes into the phase in which
-   its cue occurred.
+   its cue occurred. Its provenance spans from the cue to the moment help stopped being
+   useful (the person acted; for a leftover, the person left), which bounds how long the
+   predictor keeps the task due after its cue.
 4. **Updates**: a rule whose action the person still did themselves, with no dispatch of
    it in time, is broadened with the latest valid cue it does not cover yet (the old cues
    stay), or duplicated into the phase where today's cue happened; a rule whose task the
@@ -87,6 +89,12 @@ class Opportunity:
     lower: float  # cues before this are about an earlier use of the object
     obj: str  # the tracker's name of the object
     leftover: bool  # an object left on the desk, not an action the person performed
+    until: float | None = None  # help stayed useful until then (a leftover: the person left)
+
+    @property
+    def end(self) -> float:
+        """Until when taking over was useful (recorded in the rule's provenance)."""
+        return self.t if self.until is None else max(self.t, self.until)
 
 
 @dataclass(frozen=True)
@@ -227,7 +235,7 @@ class _Day:
             task = self.r.task_of(name, location)
             if task is not None:
                 # Cues after it was picked up for the last time (not the moment it was).
-                return [Opportunity(task, last.end, last.start + 1.0, name, True)]
+                return [Opportunity(task, last.end, last.start + 1.0, name, True, left)]
         return []
 
     def _preemptable(self, e: SceneEvent) -> bool:
@@ -340,7 +348,7 @@ class _Day:
             if not existing:
                 cue = cands[0]
                 ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
-                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.t))
+                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
                 self.notes.append(f"add {tid} on '{cue.caption}' in {ph}")
                 continue
             if self._fired_in_time(opp):
@@ -390,7 +398,7 @@ class _Day:
             ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
             here = [r for p, r in existing if p == ph]
             if not here:  # the cue happens in a phase the rule is not in: duplicate it there
-                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.t))
+                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
                 self.notes.append(f"duplicate {tid} into {ph} on '{cue.caption}'")
                 return
             rule = here[0]
@@ -400,7 +408,7 @@ class _Day:
                 return
             new = rule.with_clause(cue.caption)
             meta = rule.meta or RuleMeta()
-            prov = self._provenance(cue, opp.t)
+            prov = self._provenance(cue, opp.end)
             new = replace(new, meta=replace(meta, provenance=(*meta.provenance, prov)))
             lst = rules[ph]
             lst[lst.index(rule)] = new
