@@ -9,11 +9,12 @@ from PIL import Image
 
 from pam.cli.main import main
 from pam.day import load_day
+from pam.sim.arm_scene import FR3_REACH, reach
 from pam.sim.desk import DeskSim
 from pam.sim.generate import RenderConfig, generate
-from pam.sim.layout import HIDDEN
+from pam.sim.layout import HIDDEN, ROBOT_MOUNT
 from pam.sim.routine import Routine, load_routine
-from pam.sim.scene import BACK_VIEWS, DeskScene, build_spec
+from pam.sim.scene import BACK_VIEWS, DeskScene, build_desk, build_spec
 
 W, H = 160, 120
 
@@ -31,17 +32,35 @@ def test_scene_has_the_mounts_cameras_and_free_objects(routine_a: Routine) -> No
     arm = spec.body("robot_mount").add_body(name="arm_base", pos=[0, 0, 0.05])
     arm.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.06, 0.05, 0])
     m = spec.compile()
-    for name in ("robot_mount", "wrist_mount", "arm_base", "storage", "trash_can", "desk"):
+    for name in ("robot_mount", "arm_base", "storage", "trash_can", "desk"):
         assert m.body(name).id >= 0
-    for name in ("robot_mount", "wrist_mount"):
-        assert m.site(name).id >= 0
-    for cam in (*BACK_VIEWS, "wrist"):
+    assert m.site("robot_mount").id >= 0
+    for cam in BACK_VIEWS:
         assert m.camera(cam).id >= 0
     for obj in routine_a.objects:
         joint = m.joint(obj.name)
         assert (
             joint.type[0] == mujoco.mjtJoint.mjJNT_FREE and m.body(joint.bodyid[0]).name == obj.name
         )
+
+
+def test_the_desk_has_the_arm_and_its_wrist_camera(routine_a: Routine) -> None:
+    spec, names = build_desk(routine_a.objects)
+    m = spec.compile()
+    assert m.camera(names.wrist_camera).id >= 0 and m.site(names.tcp_site).id >= 0
+    # The arm's base sits on the mount and faces the person (+y).
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    base = d.body(names.base_body)
+    assert np.allclose(base.xpos, ROBOT_MOUNT, atol=1e-6)
+    assert np.allclose(base.xmat.reshape(3, 3)[:, 0], [0.0, 1.0, 0.0], atol=1e-6)
+
+
+def test_every_place_is_within_the_arms_reach(routine_a: Routine, routine_b: Routine) -> None:
+    for routine in (routine_a, routine_b):
+        places = reach(DeskSim(routine, seed=0).world)
+        assert set(places) == {"storage", "trash", "near_person"}
+        assert all(d < FR3_REACH for d in places.values()), places
 
 
 def _window(img: np.ndarray, u: float, v: float, r: int = 1) -> np.ndarray:

@@ -11,7 +11,7 @@ import pytest
 
 from pam.cli.main import main
 from pam.robot.controller import ArmController, ControllerConfig
-from pam.sim.arm_scene import AREAS, FR3_REACH, build_arm_desk, reach
+from pam.sim.arm_scene import AREAS, build_arm_desk
 from pam.sim.arm_world import DeskArmWorld
 from pam.sim.desk import DeskSim
 from pam.sim.routine import Routine
@@ -53,15 +53,6 @@ def test_held_object_is_refused(routine_a: Routine) -> None:
     result = run_trial(routine_a, _task(routine_a, "T2"), -1, TrialConfig())
     assert result.outcome == "refused"
     assert result.reasons == [HELD]
-
-
-@pytest.mark.parametrize("name", ["scenario_a", "scenario_b"])
-def test_every_place_is_within_reach(name: str, request) -> None:
-    routine = request.getfixturevalue(f"routine_{name[-1]}")
-    places = reach(DeskSim(routine, seed=0).world)
-    assert all(p["scene"] < FR3_REACH for p in places.values()), places
-    # The shared layout's shelf and can are beyond the arm: the scene moves them.
-    assert places["storage"]["layout"] > FR3_REACH and places["trash"]["layout"] > FR3_REACH
 
 
 def test_knocked_object_fails_the_trial(routine_a: Routine) -> None:

@@ -1,29 +1,21 @@
-"""The FR3 at the simulated desk: the desk scene of :mod:`pam.sim.scene` with the arm attached.
+"""The FR3 at the simulated desk, physics on: the one desk scene made graspable.
 
-:func:`build_arm_desk` composes :func:`pam.sim.scene.build_spec` (the routine's objects as
-free bodies, the mannequin, the back cameras) with the FR3 at ``robot_mount``
-(:func:`pam.robot.fr3.attach_fr3`), physics options for the operational-space controller
-(implicitfast, 2 ms, elliptic cones), and the objects resting where a ``pam.sim.world.World``
-says. The mannequin is posed from the same world (mocap, kinematic) and collides with the arm
-only, so any contact between them is a disturbance the trials can count.
-
-Reach. The shared layout puts the storage shelf at x = +0.95 m and the trash can at
-x = -0.95 m with its rim 0.39 m below the desk top: 1.9 m apart, no mount of an arm with
-0.855 m of reach serves both (from ``robot_mount`` they are 1.2 m away). This scene keeps the
-places' meaning and moves their furniture within reach, behind the desk's robot edge and
-clear of every desk spot of the layout: the storage shelf (same height) at the arm's left,
-where the objects it keeps live (cereal, milk, bowl; medicine, water), and the trash bin
-(its floor at the desk top) at its right, by the wipe and the can (:data:`STORAGE`,
-:data:`TRASH`). The skill carries in straight lines, so this keeps every carry away from
-the base, where the elbow would fold to its limit. The arm faces the person (+y).
+:func:`build_arm_desk` takes the desk of :func:`pam.sim.scene.build_desk` (the furniture
+within the arm's reach, the routine's objects as free bodies, the mannequin, the back
+cameras, the FR3 on ``robot_mount`` facing the person), adds physics options for the
+operational-space controller (implicitfast, 2 ms, elliptic cones) and puts the objects
+where a ``pam.sim.world.World`` says (:class:`pam.sim.layout.DeskLayout`, the same spots
+as generated days). The mannequin is posed from the same world (mocap, kinematic) and
+collides with the arm only, so any contact between them is a disturbance the trials can
+count. :func:`reach` lists how far each place is from the arm's shoulder.
 
 Grasp geometry. Two routine primitives do not fit a parallel gripper that opens to 8 cm:
 the bowl (15 cm across) is built hollow and grasped at its rim, and the used wet wipe is
 crumpled (a 4 x 3 x 3 cm wad instead of a flat sheet). Every object is grasped at a site
 :data:`GRIP_DEPTH` below its top (:class:`GraspFrame`: the palm stays above a 20 cm box)
 and rests turned so that the skill's top-down grasp has the hand at :data:`HAND_YAW`,
-where joint 7 stays mid-range (the world model says where objects are, not how turned).
-:func:`reach` lists how far each place is from the arm's shoulder.
+where joint 7 stays mid-range from home (the world model says where objects are, not how
+turned; the skill itself keeps joint 7 inside its range from any start, ``pam.robot.wrist``).
 """
 
 from __future__ import annotations
@@ -34,52 +26,44 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from pam.robot.fr3 import Fr3Names, attach_fr3, set_home
+from pam.robot.fr3 import Fr3Names, set_home
 from pam.robot.safety import Workspace
-from pam.sim.layout import DESK_TOP, HIDDEN, STORAGE_TOP
+from pam.sim.layout import (
+    AREAS,
+    DESK,
+    DESK_TOP,
+    NEAR_PERSON,
+    ROBOT_MOUNT,
+    STORAGE,
+    STORAGE_TOP,
+    TRASH,
+    Area,
+    storage_slot,
+)
 from pam.sim.routine import ObjectSpec
-from pam.sim.scene import LID_OPEN_RAD, build_spec
+from pam.sim.scene import LID_OPEN_RAD, Mannequin, build_desk
 from pam.sim.world import World
 
+__all__ = [  # the places, re-exported for the trials and their tests
+    "AREAS",
+    "DESK",
+    "NEAR_PERSON",
+    "STORAGE",
+    "TRASH",
+    "Area",
+    "ArmDesk",
+    "build_arm_desk",
+    "reach",
+    "storage_slot",
+]
+
 TIMESTEP = 0.002  # s: 500 Hz physics, 25 steps per 20 Hz control tick
-ARM_YAW = math.pi / 2  # the arm's +x (its front) points at the person (+y)
 OBJECT_DENSITY = 400.0  # kg/m^3: a cereal box of 0.5 kg, a milk carton of 0.35 kg
 PERSON_CONTYPE, PERSON_CONAFFINITY = 4, 2  # collides with the arm's geoms, nothing else
 
 
-@dataclass(frozen=True)
-class Area:
-    """A horizontal rectangle (world x, y centre and half sizes, m) at surface height ``z``."""
-
-    place: str
-    centre: tuple[float, float]
-    half: tuple[float, float]
-    z: float
-
-    def contains_xy(self, position: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether ``position`` lies over the rectangle (shrunk by ``margin`` m)."""
-        return (
-            abs(position[0] - self.centre[0]) <= self.half[0] - margin
-            and abs(position[1] - self.centre[1]) <= self.half[1] - margin
-        )
-
-
-# The furniture, within reach of the arm (see the module docstring).
-STORAGE = Area("storage", (-0.52, -0.58), (0.25, 0.17), STORAGE_TOP)
-TRASH = Area("trash", (0.45, -0.50), (0.11, 0.11), DESK_TOP)  # inside the bin's walls
-NEAR_PERSON = Area("near_person", (0.0, 0.24), (0.68, 0.16), DESK_TOP)
-DESK = Area("desk", (0.0, 0.0), (0.70, 0.40), DESK_TOP)
-AREAS = {a.place: a for a in (STORAGE, TRASH, NEAR_PERSON)}
-TRASH_WALL = (0.01, 0.10)  # m: thickness and height of the bin's walls
 BOWL_WALL = 0.01  # m thick: the fingers close across it
 CRUMPLED_WIPE = (0.02, 0.015, 0.015)  # half sizes of a used wet wipe
-
-
-def storage_slot(slot: int) -> tuple[float, float]:
-    """Where the storage shelf keeps the object of ``DeskLayout.storage_slot`` ``slot``:
-    3 to a row, 16 cm apart (a bowl and a cereal box fit side by side), two rows, the
-    nearest 0.39 m from the arm's base (closer, the elbow folds to its limit)."""
-    return (-0.36 - 0.16 * (slot % 3), -0.50 - 0.16 * ((slot // 3) % 2))
 
 
 @dataclass(frozen=True)
@@ -144,36 +128,28 @@ SHOULDER_HEIGHT = 0.333  # m above the base: joint 2, where the FR3's reach is m
 FR3_REACH = 0.855  # m, Franka's published maximum reach
 
 
-def reach(world: World) -> dict[str, dict[str, float]]:
-    """For each destination place: the farthest spot (m from the arm's shoulder) of this
-    scene and of the shared layout (``DeskLayout``), for the objects of ``world``.
-
-    Spots are where objects rest (their centre, at the surface plus 5 cm for the hand):
-    the shelf slots, the bin, the layout's places next to the person. The layout's
-    storage and trash come out beyond :data:`FR3_REACH`; this scene's within it.
-    """
-    from pam.sim.layout import ROBOT_MOUNT, TRASH_CENTRE, TRASH_HEIGHT
-
+def reach(world: World) -> dict[str, float]:
+    """For each destination place, the farthest spot (m from the arm's shoulder) where the
+    layout puts the objects of ``world`` (their centre, at the surface plus 5 cm for the
+    hand): the shelf slots, the bin, the places next to the person."""
     shoulder = np.array([ROBOT_MOUNT[0], ROBOT_MOUNT[1], DESK_TOP + SHOULDER_HEIGHT])
     lay = world.layout
     names = [n for n in world.specs if world.specs[n].shape != "laptop"]
-
-    def farthest(points: list[tuple[float, float, float]]) -> float:
-        return round(max(float(np.linalg.norm(np.subtract(p, shoulder))) for p in points), 3)
-
     storable = [n for n in names if world.specs[n].start != "gone"]
-    ours = {
-        "storage": [(*storage_slot(lay.storage_slot[n]), STORAGE_TOP + 0.05) for n in storable],
-        "trash": [(*TRASH.centre, DESK_TOP + 0.05)],
-        "near_person": [lay.resting(n, "near_person")[:2] + (DESK_TOP + 0.05,) for n in names],
-    }
-    layout = {
-        "storage": [lay.resting(n, "storage")[:2] + (STORAGE_TOP + 0.05,) for n in storable],
-        "trash": [(*TRASH_CENTRE, TRASH_HEIGHT + 0.05)],
-        "near_person": ours["near_person"],
+    spots = {
+        "storage": [(n, "storage", STORAGE_TOP) for n in storable],
+        "trash": [(n, "trash", DESK_TOP) for n in names],
+        "near_person": [(n, "near_person", DESK_TOP) for n in names],
     }
     return {
-        place: {"scene": farthest(ours[place]), "layout": farthest(layout[place])} for place in ours
+        place: round(
+            max(
+                float(np.linalg.norm(np.subtract((*lay.resting(n, p)[:2], z + 0.05), shoulder)))
+                for n, p, z in points
+            ),
+            3,
+        )
+        for place, points in spots.items()
     }
 
 
@@ -186,43 +162,11 @@ def _half_height(spec: ObjectSpec, crumpled: bool) -> float:
 
 
 def _resting(world: World, spec: ObjectSpec, crumpled: bool) -> np.ndarray:
-    """Where the world puts an object, with the furniture of this scene."""
-    place = world.place_of(spec.name)
-    h = _half_height(spec, crumpled)
-    if place == "storage":
-        x, y = storage_slot(world.layout.storage_slot[spec.name])
-        return np.array([x, y, STORAGE_TOP + h])
-    if place == "trash":
-        return np.array([TRASH.centre[0], TRASH.centre[1], DESK_TOP + h])
-    if place in ("desk", "near_person"):
-        x, y, _ = world.layout.resting(spec.name, place)
-        return np.array([x, y, DESK_TOP + h])
-    return np.array(world.position(spec.name), dtype=float)  # hand, gone
-
-
-def _furnish(spec: mujoco.MjSpec) -> None:
-    """Move the storage shelf and the trash can within reach (see the module docstring)."""
-    G = mujoco.mjtGeom
-    storage = spec.body("storage")
-    storage.pos = [STORAGE.centre[0], STORAGE.centre[1], 0.0]
-    spec.geom("storage_shelf").size = [STORAGE.half[0], STORAGE.half[1], STORAGE_TOP / 2]
-    trash = spec.body("trash_can")
-    trash.pos = [TRASH.centre[0], TRASH.centre[1], 0.0]
-    t, h = TRASH_WALL
-    outer = TRASH.half[0] + t
-    stand = spec.geom("trash_can")  # the can becomes the bin's stand, floor at the desk top
-    stand.type = G.mjGEOM_BOX
-    stand.size = [outer, outer, DESK_TOP / 2]
-    stand.pos = [0.0, 0.0, DESK_TOP / 2]
-    stand.rgba = [0.25, 0.25, 0.25, 1.0]
-    for i, (sx, sy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):
-        trash.add_geom(
-            name=f"trash_wall{i}",
-            type=G.mjGEOM_BOX,
-            size=[t / 2 if sx else outer, t / 2 if sy else outer, h / 2],
-            pos=[sx * (outer - t / 2), sy * (outer - t / 2), DESK_TOP + h / 2],
-            rgba=[0.25, 0.25, 0.25, 0.5],
-        )
+    """Where the world puts an object (a crumpled wipe rests lower than the flat one)."""
+    pos = np.array(world.position(spec.name), dtype=float)
+    if world.place_of(spec.name) in ("storage", "trash", "desk", "near_person"):
+        pos[2] += _half_height(spec, crumpled) - spec.half_height
+    return pos
 
 
 def _hollow_bowl(spec: mujoco.MjSpec, obj: ObjectSpec, rim_yaw: float) -> GraspFrame:
@@ -327,15 +271,11 @@ def build_arm_desk(
     parked out of the scene. The mannequin is posed from ``world.person``.
     """
     objects = tuple(world.specs.values())
-    spec = build_spec(objects)
+    spec, arm = build_desk(objects)
     spec.compiler.degree = False
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    _furnish(spec)
-    mount = spec.body("robot_mount")
-    mount.quat = _yaw_quat(ARM_YAW)
-    spec.geom("gripper_placeholder").rgba = [0, 0, 0, 0]  # the arm replaces the stand-in
     for geom in spec.geoms:
         if geom.name.startswith("person_"):
             geom.contype, geom.conaffinity = PERSON_CONTYPE, PERSON_CONAFFINITY
@@ -381,7 +321,6 @@ def build_arm_desk(
         else:
             grasps[obj.name] = _box_grasp(body, obj.name, half)
 
-    arm = attach_fr3(spec, mount="robot_mount", prefix="fr3/")
     model = spec.compile()
     data = mujoco.MjData(model)
     for obj in objects:
@@ -398,21 +337,6 @@ def build_arm_desk(
 
 
 def _pose_person(desk: ArmDesk, world: World) -> None:
-    """Pose the mannequin's mocap capsules from ``world.person`` (the desk scene's code)."""
-    from pam.sim.scene import _SEGMENTS, DeskScene
-
-    poser = DeskScene.__new__(DeskScene)  # reuse DeskScene.update over this model
-    m = desk.model
-    poser.model, poser.data = m, desk.data
-    poser._qadr, poser._lid = {}, {}  # the objects are physics here, not posed
-    poser._mocap = {
-        name: int(m.body_mocapid[m.body(f"person_{name}").id]) for name in (*_SEGMENTS, "head")
-    }
-    poser._geom = {name: m.geom(f"person_{name}").id for name in _SEGMENTS}
-    poser._wrist = int(m.body_mocapid[m.body("wrist_mount").id])
-    gripper, world.gripper = world.gripper, HIDDEN
-    try:
-        poser.update(world)
-    finally:
-        world.gripper = gripper
-    mujoco.mj_forward(m, desk.data)
+    """Pose the mannequin's mocap capsules from ``world.person``."""
+    Mannequin(desk.model).pose(desk.data, world)
+    mujoco.mj_forward(desk.model, desk.data)

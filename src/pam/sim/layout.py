@@ -1,13 +1,19 @@
 """Geometry of the simulated desk: where each place is and where the person's body is.
 
 World frame: metres, z up, the desk centred on the origin. The person sits on the +y
-side facing -y; the robot stands on the -y edge (``robot_mount``); the storage corner is
-at +x, the trash can at -x. The world model and the MuJoCo scene share these numbers, so
-a state's object positions and the rendered scene agree.
+side facing -y; the FR3 stands on the -y edge (``ROBOT_MOUNT``), facing the person. The
+furniture is within the arm's reach (0.855 m from its shoulder): the storage shelf at the
+arm's left (-x) and the trash bin (its floor at the desk top) at its right, both behind the
+desk's robot edge and clear of every desk spot of the routines (the desk is 1.4 m wide:
+no mount serves furniture at both of its ends). Generated days, the live robot_sim and
+``pam sim trials`` share these numbers (one scene: :mod:`pam.sim.scene`), so a state's
+object positions, the rendered scene and the arm's physics agree.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pam.sim.routine import ObjectSpec
@@ -18,15 +24,63 @@ DESK_TOP = 0.75
 DESK_HALF = (0.70, 0.40)
 DESK_THICKNESS = 0.03
 ROBOT_MOUNT: Vec3 = (0.0, -0.36, DESK_TOP)
-STORAGE_CENTRE = (0.95, 0.38)
+ARM_YAW = math.pi / 2  # rad: the arm's front (its +x) points at the person (+y)
+STORAGE_CENTRE = (-0.52, -0.58)
 STORAGE_TOP = 0.84
-STORAGE_HALF = (0.20, 0.22)
-TRASH_CENTRE = (-0.95, 0.32)
-TRASH_RADIUS = 0.14
-TRASH_HEIGHT = 0.36
+STORAGE_HALF = (0.25, 0.17)
+TRASH_CENTRE = (0.45, -0.50)
+TRASH_INNER = 0.11  # m, half the bin's inside width
+TRASH_WALL = (0.01, 0.10)  # m: thickness and height of the bin's walls
+TRASH_RIM = DESK_TOP + TRASH_WALL[1]
 CHAIR_CENTRE = (0.0, 0.78)
-GRIPPER_HOME: Vec3 = (0.0, -0.18, 1.02)
+# The TCP of the FR3 at its home posture (pam.robot.description.Q_HOME) on the mount.
+GRIPPER_HOME: Vec3 = (0.0, -0.053, 1.237)
 HIDDEN: Vec3 = (0.0, 6.0, -3.0)
+PERSON_REACH = 0.85  # m from the shoulder to the hand, leaning (the arm alone: 0.62)
+
+
+@dataclass(frozen=True)
+class Area:
+    """A horizontal rectangle (world x, y centre and half sizes, m) at surface height ``z``."""
+
+    place: str
+    centre: tuple[float, float]
+    half: tuple[float, float]
+    z: float
+
+    def contains_xy(self, position: Sequence[float], margin: float = 0.0) -> bool:
+        """Whether ``position`` lies over the rectangle (shrunk by ``margin`` m)."""
+        return (
+            abs(position[0] - self.centre[0]) <= self.half[0] - margin
+            and abs(position[1] - self.centre[1]) <= self.half[1] - margin
+        )
+
+
+STORAGE = Area("storage", STORAGE_CENTRE, STORAGE_HALF, STORAGE_TOP)
+TRASH = Area("trash", TRASH_CENTRE, (TRASH_INNER, TRASH_INNER), DESK_TOP)  # inside the walls
+NEAR_PERSON = Area("near_person", (0.0, 0.24), (0.68, 0.16), DESK_TOP)
+DESK = Area("desk", (0.0, 0.0), DESK_HALF, DESK_TOP)
+AREAS = {a.place: a for a in (STORAGE, TRASH, NEAR_PERSON)}
+
+
+def storage_slot(slot: int) -> tuple[float, float]:
+    """Where the storage shelf keeps the object of ``DeskLayout.storage_slot`` ``slot``:
+    3 to a row, 16 cm apart (a bowl and a cereal box fit side by side), two rows, the
+    nearest 0.39 m from the arm's base (closer, the elbow folds to its limit)."""
+    return (-0.36 - 0.16 * (slot % 3), -0.50 - 0.16 * ((slot // 3) % 2))
+
+
+def within_reach(shoulder: Vec3, target: Vec3, reach: float = PERSON_REACH) -> Vec3:
+    """``target``, or the point ``reach`` m from ``shoulder`` towards it when farther."""
+    d = [t - s for t, s in zip(target, shoulder, strict=True)]
+    n = math.sqrt(sum(c * c for c in d))
+    if n <= reach:
+        return target
+    return (
+        shoulder[0] + d[0] * reach / n,
+        shoulder[1] + d[1] * reach / n,
+        shoulder[2] + d[2] * reach / n,
+    )
 
 
 @dataclass(frozen=True)
@@ -70,13 +124,10 @@ class DeskLayout:
                 y = 0.20 if place == "near_person" else -0.12
             return (x, y, DESK_TOP + h)
         if place == "storage":
-            # One row across x so that the back cameras (looking along +y) see every object.
-            k = self.storage_slot[name]
-            x = STORAGE_CENTRE[0] - 0.16 + 0.08 * (k % 5)
-            y = STORAGE_CENTRE[1] - 0.08 + 0.14 * ((k // 5) % 2)
+            x, y = storage_slot(self.storage_slot[name])
             return (x, y, STORAGE_TOP + h)
         if place == "trash":
-            return (TRASH_CENTRE[0] + 0.03 * ((i % 3) - 1), TRASH_CENTRE[1], TRASH_HEIGHT - 0.1)
+            return (TRASH_CENTRE[0] + 0.03 * ((i % 3) - 1), TRASH_CENTRE[1], DESK_TOP + h)
         if place == "gripper":
             return GRIPPER_HOME
         return HIDDEN
@@ -117,7 +168,11 @@ class DeskLayout:
         if posture == "absent":
             return HIDDEN
         if target is not None:
-            return target
+            # The routine's places may lie beyond the person's arm (the shelf and the bin
+            # stand by the robot): the hand goes as far as leaning takes it, towards them.
+            neck_y, neck_z = (0.80, 1.02) if posture == "seated" else (0.90, 1.45)
+            shoulder = (CHAIR_CENTRE[0] + 0.2, neck_y, neck_z - 0.04)
+            return within_reach(shoulder, target)
         if posture == "standing":
             return (0.22, CHAIR_CENTRE[1] + 0.0, 1.0)
         return (0.22, 0.26, DESK_TOP + 0.16)

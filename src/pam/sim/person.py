@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from pam.day.truth import ActionRecord
-from pam.sim.layout import TRASH_CENTRE, TRASH_HEIGHT, Vec3
+from pam.sim.layout import TRASH_CENTRE, TRASH_RIM, Vec3
 from pam.sim.routine import DayPlan, PlannedStep, Step
 from pam.sim.world import ON_DESK, World
 
@@ -322,7 +322,7 @@ class Person:
             x, y, z = lay.resting(obj, "storage")
             return (x - 0.05, y, z + 0.05)
         if kind == "throw_away":
-            return (TRASH_CENTRE[0] + 0.05, TRASH_CENTRE[1], TRASH_HEIGHT + 0.12)
+            return (TRASH_CENTRE[0] + 0.05, TRASH_CENTRE[1], TRASH_RIM + 0.12)
         if kind == "pour" and step.target:
             x, y, z = lay.resting(step.target, w.place_of(step.target))
             return (x + 0.04, y, z + 0.14)

@@ -1,11 +1,14 @@
 """The MuJoCo scene of the desk, built with ``mujoco.MjSpec`` and rendered headless.
 
-Composable: ``build_spec`` returns the spec before compiling, so another module (the FR3
-arm) can attach itself at the ``robot_mount`` body/site on the desk edge opposite the
-person, and its wrist camera at ``wrist_mount``. Every routine object is a body with a free
-joint, both named as the object. The mannequin is a set of mocap capsules posed from the
-world model each frame (kinematic: no physics is stepped). Cameras ``left_back`` and
-``right_back`` stand behind the robot mount at table height, looking at the person.
+One scene for generated days, the live robot_sim and ``pam sim trials``: the desk, the
+storage shelf and the trash bin within the arm's reach (:mod:`pam.sim.layout`), the chair,
+every routine object as a body with a free joint (both named as the object), the mannequin
+(mocap capsules posed from the world model, kinematic), the cameras ``left_back`` and
+``right_back`` behind the robot looking at the person, and the FR3 on ``robot_mount``
+(:func:`build_desk`; its wrist camera is ``fr3/wrist_cam``). :func:`build_spec` returns the
+desk before the arm is attached, so a module can change it first (``pam.sim.arm_scene``
+makes the objects graspable). :class:`DeskScene` mirrors a :class:`pam.sim.world.World` and
+poses the arm kinematically after the scripted gripper (:mod:`pam.sim.kinematic_arm`).
 
 Without a display MuJoCo needs ``MUJOCO_GL=egl`` (or ``osmesa``) before it is imported; the
 ``pam`` entry point sets it when it is unset (``pam.opengl.choose_platform``).
@@ -19,20 +22,19 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from pam.robot.fr3 import Fr3Names, attach_fr3
+from pam.sim.kinematic_arm import KinematicArm
 from pam.sim.layout import (
+    ARM_YAW,
     CHAIR_CENTRE,
     DESK_HALF,
     DESK_THICKNESS,
     DESK_TOP,
-    GRIPPER_HOME,
     HIDDEN,
     ROBOT_MOUNT,
-    STORAGE_CENTRE,
-    STORAGE_HALF,
-    STORAGE_TOP,
-    TRASH_CENTRE,
-    TRASH_HEIGHT,
-    TRASH_RADIUS,
+    STORAGE,
+    TRASH,
+    TRASH_WALL,
     Vec3,
 )
 from pam.sim.routine import ObjectSpec
@@ -40,9 +42,10 @@ from pam.sim.world import World
 
 BACK_VIEWS = ("left_back", "right_back")
 _CAMERAS = {
-    "left_back": ((-0.40, -1.30, 0.95), (-0.08, 0.40, 0.78)),
-    "right_back": ((0.40, -1.30, 0.95), (0.08, 0.40, 0.78)),
+    "left_back": ((-0.75, -1.25, 1.50), (-0.05, 0.40, 0.82)),
+    "right_back": ((0.75, -1.25, 1.50), (0.05, 0.40, 0.82)),
 }
+ARM_PREFIX = "fr3/"
 _SKIN = (0.85, 0.62, 0.50, 1.0)
 _CLOTHES = (0.30, 0.35, 0.55, 1.0)
 # Mannequin segments: name -> (radius, rgba)
@@ -149,7 +152,11 @@ def build_spec(objects: Sequence[ObjectSpec], width: int = 320, height: int = 24
             ],
             rgba=[0.45, 0.33, 0.22, 1],
         )
-    mount = desk.add_body(name="robot_mount", pos=list(ROBOT_MOUNT))
+    mount = desk.add_body(
+        name="robot_mount",
+        pos=list(ROBOT_MOUNT),
+        quat=[math.cos(ARM_YAW / 2), 0.0, 0.0, math.sin(ARM_YAW / 2)],
+    )
     mount.add_site(name="robot_mount", size=[0.02, 0.02, 0.02], group=5)
     mount.add_geom(
         name="robot_mount_plate",
@@ -158,23 +165,7 @@ def build_spec(objects: Sequence[ObjectSpec], width: int = 320, height: int = 24
         pos=[0, 0, 0.005],
         rgba=[0.15, 0.15, 0.15, 1],
     )
-    # Storage corner (a low shelf) and the trash can (translucent, so its content shows).
-    storage = wb.add_body(name="storage", pos=[STORAGE_CENTRE[0], STORAGE_CENTRE[1], 0])
-    storage.add_geom(
-        name="storage_shelf",
-        type=G.mjGEOM_BOX,
-        size=[STORAGE_HALF[0], STORAGE_HALF[1], STORAGE_TOP / 2],
-        pos=[0, 0, STORAGE_TOP / 2],
-        rgba=[0.78, 0.70, 0.55, 1],
-    )
-    trash = wb.add_body(name="trash_can", pos=[TRASH_CENTRE[0], TRASH_CENTRE[1], 0])
-    trash.add_geom(
-        name="trash_can",
-        type=G.mjGEOM_CYLINDER,
-        size=[TRASH_RADIUS, TRASH_HEIGHT / 2],
-        pos=[0, 0, TRASH_HEIGHT / 2],
-        rgba=[0.25, 0.25, 0.25, 0.35],
-    )
+    _furniture(wb)
     chair = wb.add_body(name="chair", pos=[CHAIR_CENTRE[0], CHAIR_CENTRE[1] + 0.05, 0])
     chair.add_geom(
         name="chair_seat",
@@ -247,23 +238,99 @@ def build_spec(objects: Sequence[ObjectSpec], width: int = 320, height: int = 24
         contype=0,
         conaffinity=0,
     )
-    # The wrist-camera placeholder (the arm's flange takes it over).
-    wrist = wb.add_body(name="wrist_mount", mocap=True, pos=list(GRIPPER_HOME))
-    wrist.add_site(name="wrist_mount", size=[0.015, 0.015, 0.015], group=5)
-    # A visible stand-in for the gripper until the arm is attached (it follows World.gripper).
-    wrist.add_geom(
-        name="gripper_placeholder",
-        type=G.mjGEOM_BOX,
-        size=[0.03, 0.012, 0.025],
-        pos=[0, 0, 0.02],
-        rgba=[0.55, 0.55, 0.58, 1],
-        contype=0,
-        conaffinity=0,
-    )
-    wrist.add_camera(name="wrist", pos=[0, 0, 0], quat=[1, 0, 0, 0], fovy=70)  # looks down
     for cam, (pos, target) in _CAMERAS.items():
         wb.add_camera(name=cam, pos=list(pos), quat=_look_quat(pos, target), fovy=64)
     return spec
+
+
+def _furniture(wb: mujoco.MjsBody) -> None:
+    """The storage shelf (a block up to its top) and the trash bin: a stand up to the desk
+    top and four walls (translucent, so that what is inside shows)."""
+    G = mujoco.mjtGeom
+    storage = wb.add_body(name="storage", pos=[*STORAGE.centre, 0.0])
+    storage.add_geom(
+        name="storage_shelf",
+        type=G.mjGEOM_BOX,
+        size=[*STORAGE.half, STORAGE.z / 2],
+        pos=[0, 0, STORAGE.z / 2],
+        rgba=[0.78, 0.70, 0.55, 1],
+    )
+    trash = wb.add_body(name="trash_can", pos=[*TRASH.centre, 0.0])
+    t, h = TRASH_WALL
+    outer = TRASH.half[0] + t
+    trash.add_geom(
+        name="trash_can",
+        type=G.mjGEOM_BOX,
+        size=[outer, outer, DESK_TOP / 2],
+        pos=[0, 0, DESK_TOP / 2],
+        rgba=[0.25, 0.25, 0.25, 1.0],
+    )
+    for i, (sx, sy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):
+        trash.add_geom(
+            name=f"trash_wall{i}",
+            type=G.mjGEOM_BOX,
+            size=[t / 2 if sx else outer, t / 2 if sy else outer, h / 2],
+            pos=[sx * (outer - t / 2), sy * (outer - t / 2), DESK_TOP + h / 2],
+            rgba=[0.25, 0.25, 0.25, 0.5],
+        )
+
+
+def build_desk(
+    objects: Sequence[ObjectSpec], width: int = 320, height: int = 240
+) -> tuple[mujoco.MjSpec, Fr3Names]:
+    """The desk with the FR3 attached at ``robot_mount`` (uncompiled), and the arm's names."""
+    spec = build_spec(objects, width, height)
+    return spec, attach_fr3(spec, mount="robot_mount", prefix=ARM_PREFIX)
+
+
+class Mannequin:
+    """The person's mocap capsules in a compiled desk, posed from a world's person."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self._mocap = {
+            name: int(model.body_mocapid[model.body(f"person_{name}").id])
+            for name in (*_SEGMENTS, "head")
+        }
+        self._geom = {name: model.geom(f"person_{name}").id for name in _SEGMENTS}
+
+    def pose(self, data: mujoco.MjData, world: World) -> None:
+        """Pose the capsules (sets mocap poses and segment lengths; no kinematics)."""
+        d = data
+        p = world.person
+        hand = (
+            world.layout.hand_point(p.posture, p.activity, p.reach) if p.reach is not None else None
+        )
+        pose = world.layout.person(p.posture, p.activity, hand)
+        if not pose.visible:
+            for mid in self._mocap.values():
+                d.mocap_pos[mid] = HIDDEN
+            return
+        hips = (
+            (pose.pelvis[0] - 0.1, pose.pelvis[1], pose.pelvis[2]),
+            (pose.pelvis[0] + 0.1, pose.pelvis[1], pose.pelvis[2]),
+        )
+        segs = {"torso": (pose.pelvis, pose.neck)}
+        for side, i in (("l", 0), ("r", 1)):
+            elbow = _elbow(np.asarray(pose.shoulders[i]), np.asarray(pose.hands[i]))
+            segs[f"upper_arm_{side}"] = (pose.shoulders[i], tuple(elbow))
+            segs[f"forearm_{side}"] = (tuple(elbow), pose.hands[i])
+            segs[f"thigh_{side}"] = (hips[i], pose.knees[i])
+            segs[f"shin_{side}"] = (pose.knees[i], pose.feet[i])
+        for name, (a, b) in segs.items():
+            a_, b_ = np.asarray(a, float), np.asarray(b, float)
+            mid = self._mocap[name]
+            d.mocap_pos[mid] = (a_ + b_) / 2
+            d.mocap_quat[mid] = _segment_quat(a_, b_)
+            self.model.geom_size[self._geom[name]][1] = max(0.01, np.linalg.norm(b_ - a_) / 2)
+        d.mocap_pos[self._mocap["head"]] = pose.head
+
+
+def _elbow(shoulder: np.ndarray, hand: np.ndarray) -> np.ndarray:
+    mid = (shoulder + hand) / 2
+    half = np.linalg.norm(hand - shoulder) / 2
+    drop = math.sqrt(max(0.0, (ARM_LENGTH / 2) ** 2 - half**2))
+    return mid - np.array([0.0, 0.0, drop])
 
 
 class DeskScene:
@@ -272,7 +339,7 @@ class DeskScene:
     def __init__(self, objects: Sequence[ObjectSpec], width: int = 320, height: int = 240) -> None:
         self.objects = tuple(objects)
         self.width, self.height = width, height
-        self.spec = build_spec(objects, width, height)
+        self.spec, self.arm_names = build_desk(objects, width, height)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -282,58 +349,22 @@ class DeskScene:
             for o in objects
             if o.shape == "laptop"
         }
-        self._mocap = {
-            name: int(m.body_mocapid[m.body(f"person_{name}").id]) for name in (*_SEGMENTS, "head")
-        }
-        self._geom = {name: m.geom(f"person_{name}").id for name in _SEGMENTS}
-        self._wrist = int(m.body_mocapid[m.body("wrist_mount").id])
+        self.mannequin = Mannequin(m)
+        self.arm = KinematicArm(m, self.data, self.arm_names)
         self._renderer: mujoco.Renderer | None = None
 
     def update(self, world: World) -> None:
-        """Pose every object and the mannequin as the world model says."""
+        """Pose every object, the mannequin and the arm as the world model says."""
         d = self.data
         for name, adr in self._qadr.items():
             d.qpos[adr : adr + 3] = world.position(name)
             d.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
         for name, adr in self._lid.items():
             d.qpos[adr] = LID_OPEN_RAD if world.objects[name].state == "open" else 0.0
-        p = world.person
-        hand = (
-            world.layout.hand_point(p.posture, p.activity, p.reach) if p.reach is not None else None
-        )
-        pose = world.layout.person(p.posture, p.activity, hand)
-        if not pose.visible:
-            for mid in self._mocap.values():
-                d.mocap_pos[mid] = HIDDEN
-        else:
-            hips = (
-                (pose.pelvis[0] - 0.1, pose.pelvis[1], pose.pelvis[2]),
-                (pose.pelvis[0] + 0.1, pose.pelvis[1], pose.pelvis[2]),
-            )
-            segs = {"torso": (pose.pelvis, pose.neck)}
-            for side, i in (("l", 0), ("r", 1)):
-                elbow = self._elbow(np.asarray(pose.shoulders[i]), np.asarray(pose.hands[i]))
-                segs[f"upper_arm_{side}"] = (pose.shoulders[i], tuple(elbow))
-                segs[f"forearm_{side}"] = (tuple(elbow), pose.hands[i])
-                segs[f"thigh_{side}"] = (hips[i], pose.knees[i])
-                segs[f"shin_{side}"] = (pose.knees[i], pose.feet[i])
-            for name, (a, b) in segs.items():
-                a_, b_ = np.asarray(a, float), np.asarray(b, float)
-                mid = self._mocap[name]
-                d.mocap_pos[mid] = (a_ + b_) / 2
-                d.mocap_quat[mid] = _segment_quat(a_, b_)
-                self.model.geom_size[self._geom[name]][1] = max(0.01, np.linalg.norm(b_ - a_) / 2)
-            d.mocap_pos[self._mocap["head"]] = pose.head
-        d.mocap_pos[self._wrist] = world.gripper
+        self.mannequin.pose(d, world)
+        self.arm.follow(world)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
-
-    @staticmethod
-    def _elbow(shoulder: np.ndarray, hand: np.ndarray) -> np.ndarray:
-        mid = (shoulder + hand) / 2
-        half = np.linalg.norm(hand - shoulder) / 2
-        drop = math.sqrt(max(0.0, (ARM_LENGTH / 2) ** 2 - half**2))
-        return mid - np.array([0.0, 0.0, drop])
 
     def render(self, camera: str) -> np.ndarray:
         """An RGB image (height x width x 3, uint8) from a named camera."""
