@@ -3,7 +3,10 @@
 From the object's pose (as the observation gives it) and a destination region, the skill
 plans a top-down grasp and a sequence of waypoints: approach above the object, descend,
 close, check the grasp, lift, carry, lower into the region, open, retreat. Each segment is a
-minimum-jerk trajectory sampled at the 20 Hz control rate and tracked by the OSC. It checks
+minimum-jerk trajectory sampled at the 20 Hz control rate and tracked by the OSC. The plan
+holds from any start pose: of the equivalent grasp yaws it takes one that keeps joint 7
+inside its range (:mod:`pam.robot.wrist`), and an approach or a carry from one side of the
+base to the other goes round its front (:mod:`pam.robot.route`). It checks
 that the grasp held from the finger opening and from the object following the hand, and
 ends with an :class:`pam.robot.policy.Outcome` whose reason names the failure.
 """
@@ -18,7 +21,9 @@ import pinocchio as pin
 from pam.robot import description as desc
 from pam.robot.policy import Action, Observation, Outcome
 from pam.robot.pose import Pose, top_down
+from pam.robot.route import BaseFrame, via_points
 from pam.robot.safety import Workspace
+from pam.robot.wrist import WRIST_MARGIN, choose_yaw
 
 
 @dataclass(frozen=True)
@@ -66,6 +71,8 @@ class SkillConfig:
     timeout: float = 30.0  # s for the whole pick-and-place
     control_period: float = 0.05  # s, 20 Hz
     workspace: Workspace | None = None  # refuse objects/regions outside it
+    # rad joint 7 keeps from its limits when the grasp yaw is chosen (pam.robot.wrist)
+    wrist_margin: float = WRIST_MARGIN
 
     def __post_init__(self) -> None:
         for name in ("speed", "turn_speed", "timeout", "control_period", "settle_tolerance"):
@@ -92,10 +99,6 @@ def _min_jerk(s: float) -> float:
 def _yaw(quat: np.ndarray) -> float:
     w, x, y, z = quat
     return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 @dataclass
@@ -175,17 +178,20 @@ class PickPlaceSkill:
         # Fingers close along the hand's y axis, at yaw + pi/2: align it with the narrow side.
         obj_yaw = _yaw(obj[3:7])
         yaw = obj_yaw - np.pi / 2 if hx <= hy else obj_yaw
-        # Grasps are symmetric under a half turn: take the one nearest the current hand yaw.
-        hand_yaw = float(np.arctan2(tcp.rotation[1, 0], tcp.rotation[0, 0]))  # hand x axis
-        turn = _wrap(yaw - hand_yaw)
-        if abs(turn) > np.pi / 2:
-            turn -= np.pi * np.sign(turn)
-        yaw = hand_yaw + turn
+        # Grasps are symmetric under a half turn (a square footprint under a quarter turn):
+        # take the one that keeps joint 7 inside its range, the nearest the hand's yaw if
+        # several do, whatever the arm did before (pam.robot.wrist).
+        step = np.pi / 2 if abs(hx - hy) < 1e-3 else np.pi
+        candidates = [yaw + k * step for k in range(round(2 * np.pi / step))]
+        region = task.region
+        points = [obj[:3], np.array(region.centre)]
+        yaw, _ = choose_yaw(
+            candidates, obs["q"], tcp.position, tcp.rotation, points, cfg.wrist_margin
+        )
         surface = obj[2] - hz
         grasp_z = max(obj[2], surface + 0.015)  # keep the fingertips off the table
         grasp = top_down(np.array([obj[0], obj[1], grasp_z]), yaw)
         above = top_down(grasp.position + [0, 0, cfg.approach_height], yaw)
-        region = task.region
         carry_z = max(grasp_z, region.centre[2] + hz) + cfg.lift_height
         lift = top_down(np.array([obj[0], obj[1], carry_z]), yaw)
         place_z = region.centre[2] + hz + cfg.place_clearance + (grasp_z - obj[2])
@@ -197,12 +203,14 @@ class PickPlaceSkill:
                 if (why := cfg.workspace.violation(pose.position)) is not None:
                     return f"workspace: the {name} pose is out of reach ({why})"
         opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
+        # Lines from one side of the base to the other go round its front (pam.robot.route).
+        base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
         self._segments = [
-            self._move("approach", tcp, above, opened),
+            *self._route("approach", tcp, above, opened, base),
             self._move("descend", above, grasp, opened),
             self._hold("close", grasp, closed, cfg.close_time),
             self._move("lift", grasp, lift, closed),
-            self._move("carry", lift, over, closed),
+            *self._route("carry", lift, over, closed, base),
             self._move("lower", over, place, closed),
             self._hold("release", place, opened, cfg.open_time),
             self._move("retreat", place, retreat, opened),
@@ -216,6 +224,26 @@ class PickPlaceSkill:
         # Minimum jerk peaks at 1.875x the mean speed: size the time so the peak is ``speed``.
         duration = max(1.875 * dist / self.config.speed, 1.875 * angle / self.config.turn_speed)
         return _Segment(name, start, end, width, max(duration, 0.3))
+
+    def _route(
+        self, name: str, start: Pose, end: Pose, width: float, base: BaseFrame
+    ) -> list[_Segment]:
+        """``start`` -> ``end`` through the via points of :func:`pam.robot.route.via_points`
+        (the hand turning evenly along the way), settling at the end only."""
+        via = via_points(base, start.position, end.position)
+        n = len(via) + 1
+        poses = [
+            start,
+            *(
+                Pose.from_matrix(p, start.interpolate(end, k / n).rotation)
+                for k, p in enumerate(via, 1)
+            ),
+            end,
+        ]
+        segments = [self._move(name, a, b, width) for a, b in zip(poses, poses[1:], strict=False)]
+        for seg in segments[:-1]:
+            seg.settle = False
+        return segments
 
     def _hold(self, name: str, pose: Pose, width: float, duration: float) -> _Segment:
         return _Segment(name, pose, pose, width, duration, settle=False)
