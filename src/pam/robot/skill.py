@@ -5,8 +5,9 @@ plans a top-down grasp and a sequence of waypoints: approach above the object, d
 close, check the grasp, lift, carry, lower into the region, open, retreat. Each segment is a
 minimum-jerk trajectory sampled at the 20 Hz control rate and tracked by the OSC. The plan
 holds from any start pose: of the equivalent grasp yaws it takes one that keeps joint 7
-inside its range (:mod:`pam.robot.wrist`), and an approach or a carry from one side of the
-base to the other goes round its front (:mod:`pam.robot.route`). It checks
+inside its range (:mod:`pam.robot.wrist`), the hand travels at the carry height (rising
+first when the last task left it low), and an approach or a carry from one side of the base
+to the other goes round its front (:mod:`pam.robot.route`). It checks
 that the grasp held from the finger opening and from the object following the hand, and
 ends with an :class:`pam.robot.policy.Outcome` whose reason names the failure.
 """
@@ -203,11 +204,20 @@ class PickPlaceSkill:
                 if (why := cfg.workspace.violation(pose.position)) is not None:
                     return f"workspace: the {name} pose is out of reach ({why})"
         opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
-        # Lines from one side of the base to the other go round its front (pam.robot.route).
+        # The hand travels at the carry height, whatever it did before: from low (where the
+        # last task left it) it rises first, clear of the objects standing on the way; lines
+        # from one side of the base to the other go round its front (pam.robot.route).
         base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
+        start, rise = tcp, []
+        if tcp.position[2] < carry_z - 0.01:
+            start = Pose(np.array([*tcp.position[:2], carry_z]), tcp.quat)
+            rise = [self._move("approach", tcp, start, opened)]
+            rise[0].settle = False
+        high = top_down(np.array([obj[0], obj[1], max(above.position[2], carry_z)]), yaw)
         self._segments = [
-            *self._route("approach", tcp, above, opened, base),
-            self._move("descend", above, grasp, opened),
+            *rise,
+            *self._route("approach", start, high, opened, base),
+            self._move("descend", high, grasp, opened),
             self._hold("close", grasp, closed, cfg.close_time),
             self._move("lift", grasp, lift, closed),
             *self._route("carry", lift, over, closed, base),
