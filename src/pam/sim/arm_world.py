@@ -22,6 +22,7 @@ from pam.sim.world import World
 TOUCH_DISTANCE = 0.01  # m between a forearm and an object that counts as touching
 SPOT_CLEARANCE = 0.09  # m between a free spot and any other object's centre
 REGION_HALF = (0.05, 0.05)  # m, the skill's target rectangle around a spot
+PERSON_CLEARANCE = 0.03  # m between a placed object and the person's forearms
 
 
 def _geoms_under(model: mujoco.MjModel, body: int) -> frozenset[int]:
@@ -93,7 +94,11 @@ class DeskArmWorld:
             return None
         area = AREAS[place]
         spot = next(
-            (s for s in self._spots(place, name) if self._free(s, name)),
+            (
+                s
+                for s in self._spots(place, name)
+                if self._free(s, name) and self._clear_of_person(s, area.z, name)
+            ),
             self._spots(place, name)[0],
         )
         # The skill places the grasp frame: shift the spot by the frame's offset from the
@@ -122,6 +127,23 @@ class DeskArmWorld:
             for o in self.desk.present
             if o != name
         )
+
+    def _clear_of_person(self, spot: tuple[float, float], surface: float, name: str) -> bool:
+        """Whether the object set on ``spot`` stays :data:`PERSON_CLEARANCE` from both of the
+        mannequin's forearms (a seated person's typing hands rest next to the desk's spots)."""
+        h = self.desk.half_heights[name]
+        half = self.desk.grasps[name].half_extents
+        centre = np.array([spot[0], spot[1], surface + h])
+        reach = float(np.hypot(half[0], half[1]))  # the object's footprint, round
+        for g in self._forearms:
+            axis = self.data.geom_xmat[g].reshape(3, 3)[:, 2]
+            radius, half_length = self.model.geom_size[g][:2]
+            rel = centre - self.data.geom_xpos[g]
+            t = float(np.clip(rel @ axis, -half_length, half_length))
+            gap = float(np.linalg.norm(rel - t * axis)) - radius - reach
+            if gap < PERSON_CLEARANCE:
+                return False
+        return True
 
     def _surface(self, pos: np.ndarray) -> float:
         return STORAGE.z if STORAGE.contains_xy(pos) else DESK.z

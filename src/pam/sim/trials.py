@@ -191,6 +191,34 @@ def _day_state(
     return None
 
 
+def settled_desk(
+    world: World, rng: np.random.Generator, config: TrialConfig, cameras: bool = False
+) -> tuple[ArmDesk, DeskArmWorld, MonitoredLoop]:
+    """The desk with the FR3 where ``world`` says (objects jittered by ``rng``), its
+    executor world and its monitored control loop (with the camera rig, if ``cameras``),
+    settled for :data:`SETTLE_STEPS`."""
+    desk = build_arm_desk(world, rng, config.jitter, config.yaw_jitter)
+    arm_world = DeskArmWorld(desk, world)
+    controller = ArmController(
+        desk.model, desk.data, desk.arm, ControllerConfig(workspace=desk.workspace)
+    )
+    rig = None
+    if cameras:
+        from pam.executor.camera import CameraRig
+
+        rig = CameraRig(desk.model, desk.data)
+    loop = MonitoredLoop(
+        desk.model,
+        desk.data,
+        controller,
+        arm_world.poses,
+        cameras=rig,
+        person_geoms=desk.person_geoms,
+    )
+    loop.physics(SETTLE_STEPS)
+    return desk, arm_world, loop
+
+
 def run_trial(
     routine: Routine,
     task: Task,
@@ -213,26 +241,8 @@ def run_trial(
             task.id, trial, seed, day, 0.0, "failure", [f"setup: the person never {what}"]
         )
     world, t_day = found
-    rng = np.random.default_rng(seed)
-    desk = build_arm_desk(world, rng, config.jitter, config.yaw_jitter)
-    arm_world = DeskArmWorld(desk, world)
-    controller = ArmController(
-        desk.model, desk.data, desk.arm, ControllerConfig(workspace=desk.workspace)
-    )
-    rig = None
-    if cameras:
-        from pam.executor.camera import CameraRig
-
-        rig = CameraRig(desk.model, desk.data)
-    loop = MonitoredLoop(
-        desk.model,
-        desk.data,
-        controller,
-        arm_world.poses,
-        cameras=rig,
-        person_geoms=desk.person_geoms,
-    )
-    loop.physics(SETTLE_STEPS)
+    desk, arm_world, loop = settled_desk(world, np.random.default_rng(seed), config, cameras)
+    rig = loop.cameras
     start = {n: desk.body_position(n) for n in desk.present}
     result = TrialResult(task.id, trial, seed, day, round(t_day, 2), "failure")
     executor = Executor(

@@ -1,7 +1,7 @@
 """``pam sim trials``: seeded pick-and-place trials of a routine's tasks (the paper's Table 1).
 
 pam sim trials --routine scenario_a [--policy skill|lerobot --checkpoint DIR] [--tasks T1,T3]
-    --trials 10 --seed 0 --out runs/trials
+    --trials 10 --seed 0 [--sequences 3] --out runs/trials
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -41,6 +42,12 @@ def register_trials(sub: argparse._SubParsersAction) -> None:
     trials.add_argument("--trials", type=int, default=10, help="seeded trials per task")
     trials.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     trials.add_argument("--no-held", action="store_true", help="skip the held-object trials")
+    trials.add_argument(
+        "--sequences",
+        type=int,
+        default=0,
+        help="also run N seeded sequences: every task in a random order at one desk",
+    )
     trials.add_argument("--out", required=True, help="folder for trials.json")
     trials.add_argument("--quiet", action="store_true", help="no per-trial progress lines")
     trials.set_defaults(func=_trials)
@@ -48,6 +55,7 @@ def register_trials(sub: argparse._SubParsersAction) -> None:
 
 def _trials(args: argparse.Namespace) -> int:
     from pam.sim.cli import _load
+    from pam.sim.sequences import run_sequence
     from pam.sim.trials import (
         TrialConfig,
         TrialResult,
@@ -68,6 +76,8 @@ def _trials(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    if args.sequences < 0:
+        raise CliError(f"--sequences must be >= 0, got {args.sequences}")
     policy, cameras = skill_policy, False
     if args.policy == "lerobot":
         policy, cameras = _lerobot_policy(args.checkpoint, args.device), True
@@ -81,6 +91,10 @@ def _trials(args: argparse.Namespace) -> int:
 
     wall = time.perf_counter()
     summaries = run_trials(routine, config, policy, cameras=cameras, progress=progress)
+    sequences = [
+        run_sequence(routine, args.seed * 1000 + k, config=config, policy=policy)
+        for k in range(args.sequences)
+    ]
     meta = {
         "routine": routine.name,
         "policy": args.policy,
@@ -88,12 +102,21 @@ def _trials(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "trials_per_task": args.trials,
         "wall_s": round(time.perf_counter() - wall, 1),
+        "sequences": [asdict(r) | {"ok": r.ok} for r in sequences],
     }
     path = write_report(summaries, Path(args.out), meta)
     print(
         f"{routine.name}: {args.policy} policy, {args.trials} trial(s) per task, seed {args.seed}"
     )
     print(format_table(summaries))
+    for r in sequences:
+        steps = ", ".join(f"{s.task} {s.outcome}" for s in r.steps)
+        trouble = "; ".join(
+            r.faults
+            + r.person_contacts
+            + [f"{s.task}: {'; '.join(s.reasons)}" for s in r.steps if s.outcome == "failure"]
+        )
+        print(f"sequence seed {r.seed}: {'ok' if r.ok else 'FAILED'} [{steps}] {trouble}".rstrip())
     print(f"wrote {path}")
     return EXIT_OK
 
