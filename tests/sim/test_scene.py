@@ -12,7 +12,7 @@ from pam.day import load_day
 from pam.sim.arm_scene import FR3_REACH, reach
 from pam.sim.desk import DeskSim
 from pam.sim.generate import RenderConfig, generate
-from pam.sim.layout import HIDDEN, ROBOT_MOUNT
+from pam.sim.layout import GRIPPER_HOME, HIDDEN, ROBOT_MOUNT
 from pam.sim.routine import Routine, load_routine
 from pam.sim.scene import BACK_VIEWS, DeskScene, build_desk, build_spec
 
@@ -152,3 +152,23 @@ def test_generate_with_frames(tmp_path, tiny_doc, write_routine) -> None:
     (day.frame_path(3, "left_back")).unlink()
     with pytest.raises(Exception, match="left_back/000003.jpg: missing"):
         load_day(out / "day_01")
+
+
+def test_rendered_days_show_the_arm_following_the_gripper(
+    routine_a: Routine, scene_a: DeskScene
+) -> None:
+    sim = DeskSim(routine_a, "day1", 0)
+    world = sim.world
+    scene_a.update(world)
+    assert np.allclose(scene_a.arm.tcp(), GRIPPER_HOME, atol=1e-3)  # home, exactly
+    home = scene_a.render("left_back")
+    # Above the cereal's shelf slot, as the scripted arm passes it.
+    target = np.add(world.layout.resting("cereal", "storage"), (0.0, 0.0, 0.06))
+    world.gripper = tuple(target)
+    scene_a.update(world)
+    assert np.linalg.norm(scene_a.arm.tcp() - target) < 0.005
+    moved = scene_a.render("left_back")
+    assert np.abs(moved.astype(float) - home).mean() > 1.0  # the arm is in the picture
+    world.gripper = GRIPPER_HOME
+    scene_a.update(world)
+    assert np.allclose(scene_a.arm.tcp(), GRIPPER_HOME, atol=1e-3)

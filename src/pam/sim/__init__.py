@@ -10,7 +10,11 @@ Modules, by what they hold:
 * ``captions`` - caption banks (how events are worded, as data) and the captioner.
 * ``perception`` - the simulated perception module: event noise, the scene-state tracker.
 * ``annotation`` - per-frame labels and task occurrences from the action log.
-* ``scene``    - the MuJoCo scene (MjSpec, composable at ``robot_mount``), headless rendering.
+* ``layout``   - the one desk's geometry: places within the arm's reach, the person's pose.
+* ``scene``    - the MuJoCo desk with the FR3 (MjSpec), headless rendering; ``kinematic_arm``
+  poses the arm after the scripted gripper in rendered days.
+* ``arm_scene``, ``arm_world``, ``trials``, ``sequences`` - the FR3 at the desk with physics:
+  seeded trials per task and seeded sequences of tasks (``pam sim trials``).
 * ``generate`` - writing day folders (``pam.day``) for N days; the Table-2 report.
 * ``contact_sheet`` - a PNG overview of a day.
 
