@@ -179,16 +179,22 @@ class PickPlaceSkill:
         # Fingers close along the hand's y axis, at yaw + pi/2: align it with the narrow side.
         obj_yaw = _yaw(obj[3:7])
         yaw = obj_yaw - np.pi / 2 if hx <= hy else obj_yaw
-        # Grasps are symmetric under a half turn (a square footprint under a quarter turn):
-        # take the one that keeps joint 7 inside its range, the nearest the hand's yaw if
-        # several do, whatever the arm did before (pam.robot.wrist).
-        step = np.pi / 2 if abs(hx - hy) < 1e-3 else np.pi
-        candidates = [yaw + k * step for k in range(round(2 * np.pi / step))]
+        # Grasps are symmetric under a half turn: take the one that keeps joint 7 inside its
+        # range, the nearest the hand's yaw if both do, whatever the arm did before
+        # (pam.robot.wrist). A square footprint also allows the quarter turns, taken only
+        # when neither keeps the margin (they turn the hand's long side towards whatever
+        # the scene placed the object beside).
         region = task.region
         points = [obj[:3], np.array(region.centre)]
-        yaw, _ = choose_yaw(
-            candidates, obs["q"], tcp.position, tcp.rotation, points, cfg.wrist_margin
+        chosen, margin = choose_yaw(
+            [yaw, yaw + np.pi], obs["q"], tcp.position, tcp.rotation, points, cfg.wrist_margin
         )
+        if margin < cfg.wrist_margin and abs(hx - hy) < 1e-3:
+            quarter = [yaw + k * np.pi / 2 for k in range(4)]
+            chosen, _ = choose_yaw(
+                quarter, obs["q"], tcp.position, tcp.rotation, points, cfg.wrist_margin
+            )
+        yaw = chosen
         surface = obj[2] - hz
         grasp_z = max(obj[2], surface + 0.015)  # keep the fingertips off the table
         grasp = top_down(np.array([obj[0], obj[1], grasp_z]), yaw)
