@@ -19,11 +19,8 @@ pytestmark = pytest.mark.slow
 ROBOT = "pf"
 
 
-def test_vlm_down_means_no_act_and_unhealthy(spawn, hub):
-    session, hub_port = hub
-    health = watch_health(session, ROBOT)
-    decisions = Seen()
-    subscribe(session, keys.DECISION.key(ROBOT), decision_pb2.Decision, decisions.add)
+def _rendering_sim_and_camera(spawn, hub_port: int):
+    """robot_sim rendering at rate 4 and the camera feeding on it: (robot_sim, its port)."""
     sim_port = free_port()
     sim = spawn(
         "robot_sim", "serve", "robot_sim", "--rate", "4", "--max-steps", "3000", "--render", "64x48",
@@ -33,6 +30,15 @@ def test_vlm_down_means_no_act_and_unhealthy(spawn, hub):
         "camera", "serve", "camera", "--source", "zenoh", "--robot", ROBOT,
         "--zenoh-connect", ep(sim_port), "--zenoh-connect", ep(hub_port),
     )  # fmt: skip
+    return sim, sim_port
+
+
+def test_vlm_down_means_no_act_and_unhealthy(spawn, hub):
+    session, hub_port = hub
+    health = watch_health(session, ROBOT)
+    decisions = Seen()
+    subscribe(session, keys.DECISION.key(ROBOT), decision_pb2.Decision, decisions.add)
+    sim, sim_port = _rendering_sim_and_camera(spawn, hub_port)
     pred = spawn(
         "predictor", "serve", "predictor", "--backend", "vlm", "--vlm-url", refused_url(),
         "--unhealthy-after", "3", "--robot", ROBOT, "--zenoh-connect", ep(sim_port), "--zenoh-connect", ep(hub_port),
@@ -57,15 +63,7 @@ def test_a_slow_server_means_the_newest_window_and_counted_skips(spawn, hub):
     subscribe(session, keys.DECISION.key(ROBOT), decision_pb2.Decision, decisions.add)
     answer = Reply.json({"observation": "o", "reasoning": "r", "task_index": -1})
     with OpenAIStub(model="m", default=Reply.slow(0.5, answer)) as stub:  # 2 simulated s
-        sim_port = free_port()
-        spawn(
-            "robot_sim", "serve", "robot_sim", "--rate", "4", "--max-steps", "3000", "--render", "64x48",
-            "--render-fps", "2", "--robot", ROBOT, "--zenoh-listen", ep(sim_port), "--zenoh-connect", ep(hub_port),
-        )  # fmt: skip
-        spawn(
-            "camera", "serve", "camera", "--source", "zenoh", "--robot", ROBOT,
-            "--zenoh-connect", ep(sim_port), "--zenoh-connect", ep(hub_port),
-        )  # fmt: skip
+        _, sim_port = _rendering_sim_and_camera(spawn, hub_port)
         pred = spawn(
             "predictor", "serve", "predictor", "--backend", "vlm", "--vlm-url", stub.url, "--vlm-model", "m",
             "--vlm-deadline", "3", "--robot", ROBOT, "--zenoh-connect", ep(sim_port), "--zenoh-connect", ep(hub_port),

@@ -64,17 +64,22 @@ class HangingServer:
         self._sock.close()
 
 
-@pytest.mark.parametrize("byte_every_s", [None, 0.1], ids=["stalled", "dribbling"])
-def test_a_stalled_or_dribbling_answer_is_cut_at_the_deadline(byte_every_s) -> None:
-    server = HangingServer(byte_every_s)
-    cfg = VlmConfig(base_url=server.url, model="m", timeout_s=5.0, deadline_s=1.0, backoff_s=0.01)
+def _timed_call(server: HangingServer, cfg: VlmConfig):
+    """One completion against ``server`` (closed after): (reply, seconds it took)."""
     try:
         with ChatClient(cfg) as client:
             t0 = time.monotonic()
             reply = client.complete([{"role": "user", "content": "hi"}])
-            took = time.monotonic() - t0
+            return reply, time.monotonic() - t0
     finally:
         server.close()
+
+
+@pytest.mark.parametrize("byte_every_s", [None, 0.1], ids=["stalled", "dribbling"])
+def test_a_stalled_or_dribbling_answer_is_cut_at_the_deadline(byte_every_s) -> None:
+    server = HangingServer(byte_every_s)
+    cfg = VlmConfig(base_url=server.url, model="m", timeout_s=5.0, deadline_s=1.0, backoff_s=0.01)
+    reply, took = _timed_call(server, cfg)
     assert reply.error is not None and reply.error.startswith("timeout:"), reply
     assert "1.0 s deadline" in reply.error
     assert 0.9 <= took < 1.5, took  # the read timeout (5 s) alone would wait far longer
@@ -85,13 +90,7 @@ def test_without_a_deadline_a_dribbled_answer_outlasts_the_read_timeout() -> Non
     """The control: what the deadline is for (each read comes within timeout_s)."""
     server = HangingServer(0.01)  # about 0.8 s for the whole body, reads 10 ms apart
     cfg = VlmConfig(base_url=server.url, model="m", timeout_s=0.3, retries=0)
-    try:
-        with ChatClient(cfg) as client:
-            t0 = time.monotonic()
-            reply = client.complete([{"role": "user", "content": "hi"}])
-            took = time.monotonic() - t0
-    finally:
-        server.close()
+    reply, took = _timed_call(server, cfg)
     assert reply.error is None and reply.content == "late"
     assert took > 0.3  # longer than the read timeout, and not cut
 

@@ -45,7 +45,6 @@ class PredictorService:
         self.clock = RemoteClock()
         self.memory_version = ""
         self.ticks = 0
-        self.dropped_ticks = 0  # stale ticks skipped since the service started
         self._spent: dict[str, int] = {}  # the predictor's counters at the last decision
         self._day_cost: dict[str, int] = {}  # calls and tokens of the day so far
         self.schedule = LatestTick()
@@ -258,7 +257,6 @@ class PredictorService:
 
     def _behind(self, t: float, skipped: int) -> None:
         """Count skipped ticks; say so at most every 10 s (wall), with the day's total."""
-        self.dropped_ticks += skipped
         wall = time.monotonic()
         if wall - self._warned_at >= 10.0:
             self._warned_at = wall

@@ -33,7 +33,7 @@ from pam.eval.runner import DayRun
 from pam.executor.status import Phase, Refusal, TaskStatus
 from pam.memory.catalog import TaskCatalog
 from pam.perception import RobotOutcome
-from pam.predictor.gate import model_calls
+from pam.predictor.gate import calls_since, model_calls
 from pam.predictor.loop import PredictorLoop
 from pam.predictor.prediction import TaskPredictor
 from pam.predictor.window import TickInputs
@@ -173,8 +173,7 @@ def live_day(
     wall = time.perf_counter() - start
     day = load_day(writer.final, check_frames=render is not None)
     assert len(pred) == day.n_frames, (len(pred), day.n_frames)
-    after = model_calls(predictor)  # a gate counts the calls it let through
-    calls = len(pred) if after is None else after - (before or 0)
+    calls = calls_since(predictor, before, len(pred))  # a gate counts its own
     run = DayRun(pred, raw, times, errors, wall, calls, closed=True)
     return LivedDay(day, run)
 

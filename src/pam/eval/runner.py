@@ -30,7 +30,7 @@ from pam.memory.model import Memory
 from pam.memory.store import MemoryKey, MemoryStore, NotFound
 from pam.perception import RobotOutcome
 from pam.predictor.factory import make_predictor
-from pam.predictor.gate import model_calls
+from pam.predictor.gate import calls_since, model_calls
 from pam.predictor.prediction import TaskPredictor
 from pam.predictor.replay import replay
 from pam.reflector.reflection import Reflection, Reflector
@@ -65,14 +65,13 @@ def replay_day(predictor: TaskPredictor, day: Day, *, frames: bool = False) -> D
     start = time.perf_counter()
     before = model_calls(predictor)
     decisions = replay(predictor, day, frames=frames)
-    after = model_calls(predictor)  # a gate counts the calls it let through
     return DayRun(
         pred=[d.task_index for d in decisions],
         raw=[d.prediction.task_index for d in decisions],
         times=[d.t for d in decisions],
         errors=sum(d.prediction.error is not None for d in decisions),
         wall_s=time.perf_counter() - start,
-        calls=len(decisions) if after is None else after - (before or 0),
+        calls=calls_since(predictor, before, len(decisions)),  # a gate counts its own
     )
 
 

@@ -68,13 +68,17 @@ def hold_span(rule: Rule) -> float:
     return min(HOLD_MAX_S, max(spans) + HOLD_SLACK_S)
 
 
+def _seated(window: Observation) -> bool:
+    """Whether the tracker sees the person seated at the window's tick."""
+    return window.state is not None and window.state.posture == "seated"
+
+
 @dataclass(frozen=True)
 class _Due:
     """A task whose rule fired: until when it may stay due, and the scene it fired in."""
 
     cue_t: float
     until: float
-    reason: str
     place: str | None  # where the tracker saw the task's object when the cue fired
     seated: bool  # whether the tracker saw the person seated then
 
@@ -259,15 +263,15 @@ class EmbeddedPredictor:
             return
         doing = [p for p in (profile_event(e, self.vocab) for e in new_events) if not p.by_robot]
         doing = [p for p in doing if p.groups & _DOING]
+        stood_up = window.state is not None and not _seated(window)
         for k, due in list(self._due.items()):
             place, held = self._object_place(k, window)
             obj = self.catalog[k].object
-            seated = window.state is not None and window.state.posture == "seated"
             if (
                 window.t > due.until
                 or held
                 or (due.place is not None and place is not None and place != due.place)
-                or (due.seated and window.state is not None and not seated)
+                or (due.seated and stood_up)
                 or any(obj in p.objects for p in doing)
             ):
                 del self._due[k]
@@ -313,7 +317,7 @@ class EmbeddedPredictor:
             why = found[top][2]
         else:
             due = self._due[top]
-            why = f"still due {window.t - due.cue_t:.0f} s after {due.reason}"
+            why = f"still due {window.t - due.cue_t:.0f} s after a cue at {due.cue_t:.0f} s"
         return Prediction(
             observation=observation, reasoning=why, task_index=top, alternatives=tuple(order[1:])
         )
@@ -328,8 +332,7 @@ class EmbeddedPredictor:
         place, held = self._object_place(index, window)
         if held or (place is not None and place == destination(self.catalog[index].location)):
             return
-        seated = window.state is not None and window.state.posture == "seated"
-        self._due[index] = _Due(cue_t, cue_t + span, f"a cue at {cue_t:.0f} s", place, seated)
+        self._due[index] = _Due(cue_t, cue_t + span, place, _seated(window))
 
 
 __all__ = [

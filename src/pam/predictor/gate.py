@@ -118,6 +118,13 @@ def model_calls(predictor: TaskPredictor) -> int | None:
     return calls if isinstance(calls, int) else None
 
 
+def calls_since(predictor: TaskPredictor, before: int | None, ticks: int) -> int:
+    """Model calls since ``before`` (``model_calls`` then) over ``ticks`` ticks: the gate's
+    count where it keeps one, else one call per tick."""
+    after = model_calls(predictor)
+    return ticks if after is None else after - (before or 0)
+
+
 def settled_scene(window: Observation, settle_s: float = SETTLE_S) -> tuple | None:
     """The ``scene_key`` the window's tracker reports have agreed on for ``settle_s`` up to
     the tick, or None while the latest one is still settling (a tracker glitch, or a change
@@ -148,7 +155,6 @@ class GatedPredictor:
         self._lock = threading.Lock()
         self.ticks = 0
         self.model_calls = 0
-        self.skipped = 0
         self.reasons: Counter[str] = Counter()
         self.last_reason: str | None = None
         self._clear()
@@ -176,6 +182,11 @@ class GatedPredictor:
         return getattr(self.inner, "stats", None)
 
     @property
+    def skipped(self) -> int:
+        """Ticks answered by repeating the last prediction."""
+        return self.ticks - self.model_calls
+
+    @property
     def call_fraction(self) -> float:
         """Model calls per tick so far (1.0 before the first tick)."""
         return self.model_calls / self.ticks if self.ticks else 1.0
@@ -200,7 +211,6 @@ class GatedPredictor:
             reason = self._news(window)
             self.last_reason = reason
             if reason is None:
-                self.skipped += 1
                 assert self._last is not None
                 return self._last
             self.model_calls += 1
@@ -274,6 +284,7 @@ __all__ = [
     "GateConfig",
     "GatedPredictor",
     "Reason",
+    "calls_since",
     "model_calls",
     "scene_key",
 ]
