@@ -1,10 +1,12 @@
 """Memory service latency: get and update (p50, p99), updates per second, watch notification.
 
 Starts a real ``pam serve memory`` process on loopback with a temporary SQLite file (WAL,
-synchronous=FULL, so each update includes an fsync) and drives it with the gRPC client.
-The same figures for the in-process SqliteMemoryStore are printed for comparison.
+synchronous=FULL, so each update includes an fsync), or with ``--db postgres`` on a
+throwaway PostgreSQL cluster (fsync on, as a production server), and drives it with the
+gRPC client. The same figures for the in-process store are printed for comparison.
 
     .venv/bin/python bench/memory_latency.py --n 1000
+    .venv/bin/python bench/memory_latency.py --db postgres   # targets: get p50 <= 2 ms, update p50 <= 4 ms
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable
+from contextlib import ExitStack
 from pathlib import Path
 
 from pam_memory_service.process import ServiceProcess
@@ -109,17 +112,29 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--n", type=int, default=500, help="calls per measurement (default 500)")
     parser.add_argument("--no-local", action="store_true", help="skip the in-process store")
+    parser.add_argument(
+        "--db", choices=("sqlite", "postgres"), default="sqlite", help="the store (default sqlite)"
+    )
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory(prefix="pam-bench-") as tmp:
-        with (
-            ServiceProcess(Path(tmp) / "remote.db") as server,
-            RemoteMemoryStore(server.address) as remote,
-        ):
-            print(f"memory service at {server.address}, n={args.n}")
+    with tempfile.TemporaryDirectory(prefix="pam-bench-") as tmp, ExitStack() as stack:
+        if args.db == "postgres":
+            from pam.memory.pg_local import LocalPostgres
+            from pam.memory.pg_store import PostgresMemoryStore
+
+            pg = stack.enter_context(LocalPostgres())
+            remote_db: str | Path = pg.create_database("remote")
+            local: Callable[[], MemoryStore] = lambda: PostgresMemoryStore(  # noqa: E731
+                pg.create_database("local")
+            )
+        else:
+            remote_db = Path(tmp) / "remote.db"
+            local = lambda: SqliteMemoryStore(Path(tmp) / "local.db")  # noqa: E731
+        with ServiceProcess(remote_db) as server, RemoteMemoryStore(server.address) as remote:
+            print(f"memory service at {server.address} on {args.db}, n={args.n}")
             bench(remote, args.n, "gRPC client -> pam serve memory (loopback)")
         if not args.no_local:
-            with SqliteMemoryStore(Path(tmp) / "local.db") as local:
-                bench(local, args.n, "in-process SqliteMemoryStore")
+            with local() as store:
+                bench(store, args.n, f"in-process {type(store).__name__}")
     return 0
 
 

@@ -1,5 +1,6 @@
 """Kill -9 the real service during a stream of writes: every acknowledged version is there after
-a restart on the same file, versions are contiguous, and no partial version exists."""
+a restart on the same store (the SQLite file, or the PostgreSQL database a replica serves),
+versions are contiguous, and no partial version exists."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import sqlite3
 import threading
 from pathlib import Path
 
+import psycopg
+import pytest
 from pam_memory_service.process import ServiceProcess
 
 from pam import memory
@@ -30,8 +33,19 @@ def _memory(i: int) -> ListMemory:
     return ListMemory(rules=rules)
 
 
-def test_acknowledged_versions_survive_sigkill(tmp_path: Path) -> None:
-    db = tmp_path / "memory.db"
+ORPHANS = (
+    "SELECT COUNT(*) FROM versions v LEFT JOIN memories m ON m.id = v.memory_id"
+    " WHERE m.id IS NULL OR v.version > m.latest"
+)
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
+def test_acknowledged_versions_survive_sigkill(
+    backend: str, tmp_path: Path, request: pytest.FixtureRequest
+) -> None:
+    db: Path | str = tmp_path / "memory.db"
+    if backend == "postgres":
+        db = request.getfixturevalue("pg_url")
     acked: dict[MemoryKey, dict[int, dict]] = {k: {} for k in KEYS}
     in_flight: dict[MemoryKey, dict[int, dict]] = {k: {} for k in KEYS}
     lock = threading.Lock()
@@ -79,10 +93,10 @@ def test_acknowledged_versions_survive_sigkill(tmp_path: Path) -> None:
                 assert memory.to_dict(store.get(key).memory) == in_flight[key][versions[-1]]
         server.terminate()
 
-    with sqlite3.connect(db) as con:
-        assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-        orphans = con.execute(
-            "SELECT COUNT(*) FROM versions v LEFT JOIN memories m ON m.id = v.memory_id"
-            " WHERE m.id IS NULL OR v.version > m.latest"
-        ).fetchone()[0]
-        assert orphans == 0
+    if isinstance(db, Path):
+        with sqlite3.connect(db) as con:
+            assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+            assert con.execute(ORPHANS).fetchone()[0] == 0
+    else:
+        with psycopg.connect(db) as conn:
+            assert conn.execute(ORPHANS).fetchone()[0] == 0

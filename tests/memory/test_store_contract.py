@@ -1,7 +1,8 @@
-"""The MemoryStore contract: one suite, run against the local SQLite store and the gRPC client.
+"""The MemoryStore contract: one suite, run against the SQLite store, the PostgreSQL store
+and the gRPC client (in front of either).
 
-The remote store talks to a real in-process server on a free loopback port, so passing here
-means a caller cannot tell the two apart.
+The remote store talks to a real in-process server on a free loopback port, and PostgreSQL
+is a real server (a throwaway cluster), so passing here means a caller cannot tell them apart.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import pytest
 from pam import memory
 from pam.memory.client import RemoteMemoryStore
 from pam.memory.model import FsmMemory, State, Transition
+from pam.memory.pg_store import PostgresMemoryStore
 from pam.memory.sqlite_store import SqliteMemoryStore
 from pam.memory.store import (
     MAX_FEEDBACK_BYTES,
@@ -34,12 +36,17 @@ ALICE = MemoryKey("alice", "fsm")
 _END = object()
 
 
-@pytest.fixture(params=["sqlite", "remote"])
+@pytest.fixture(params=["sqlite", "postgres", "remote", "remote-postgres"])
 def store(request: pytest.FixtureRequest, tmp_path: Path, make_server) -> Iterator[MemoryStore]:
     if request.param == "sqlite":
         s: MemoryStore = SqliteMemoryStore(tmp_path / "contract.db")
-    else:
+    elif request.param == "postgres":
+        s = PostgresMemoryStore(request.getfixturevalue("pg_url"))
+    elif request.param == "remote":
         s = RemoteMemoryStore(make_server().address, timeout=5)
+    else:
+        server = make_server(db=request.getfixturevalue("pg_url"))
+        s = RemoteMemoryStore(server.address, timeout=5)
     yield s
     s.close()
 

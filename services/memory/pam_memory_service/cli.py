@@ -9,13 +9,15 @@ import textwrap
 from pathlib import Path
 
 from pam.cli.service import service_main, serving
+from pam.memory.pg_store import is_postgres_url
+from pam.memory.store import StoreError
 from pam_memory_service.config import MemoryServiceConfig
 
 
 def config_from_args(args: argparse.Namespace) -> MemoryServiceConfig:
     """The validated config the flags describe (ValueError naming the bad value)."""
     return MemoryServiceConfig(
-        db=Path(args.db),
+        db=args.db if is_postgres_url(args.db) else Path(args.db),
         addr=args.addr,
         token=args.token or None,
         tls_cert=Path(args.tls_cert) if args.tls_cert else None,
@@ -36,20 +38,28 @@ def register(services: argparse._SubParsersAction) -> None:
     """Add ``memory`` to the ``pam serve`` subparsers."""
     p = services.add_parser(
         "memory",
-        help="the memory service: versioned memories on SQLite over gRPC",
+        help="the memory service: versioned memories on SQLite or PostgreSQL over gRPC",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.fill(
             "Serve pam.v1.MemoryService (with grpc.health.v1 health checking and server "
-            "reflection) on ADDR, storing every version in the SQLite file DB. Writes are durable "
+            "reflection) on ADDR, storing every version in DB: a SQLite file, or a PostgreSQL "
+            "database that several replicas may share. Writes are durable "
             "when acknowledged. Stops cleanly on SIGTERM or Ctrl-C. Prints "
             "'memory service listening on HOST:PORT' once it accepts calls."
         ),
         epilog="examples:\n"
         "  pam serve memory --db memory.db --addr 127.0.0.1:50051\n"
+        "  pam serve memory --db postgresql://pam@db.lab:5432/pam --addr 0.0.0.0:50051 ...\n"
         "  PAM_MEMORY_TOKEN=s3cret pam serve memory --db memory.db --addr 0.0.0.0:50051 \\\n"
         "      --tls-cert server.pem --tls-key server.key",
     )
-    p.add_argument("--db", required=True, metavar="PATH", help="SQLite file (created if absent)")
+    p.add_argument(
+        "--db",
+        required=True,
+        metavar="PATH|URL",
+        help="SQLite file (created if absent), or postgresql://USER@HOST:PORT/DB"
+        " (an existing database; its schema is created or migrated at start)",
+    )
     p.add_argument(
         "--addr",
         default="127.0.0.1:50051",
@@ -75,7 +85,11 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--grace", type=float, default=2.0, metavar="S", help="seconds in-flight calls get on stop"
     )
-    p.set_defaults(func=serving("memory", config_from_args, _run))
+    p.set_defaults(
+        func=serving(
+            "memory", config_from_args, _run, server_errors=(OSError, RuntimeError, StoreError)
+        )
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from pam.address import is_loopback, split_addr
+from pam.memory.pg_store import is_postgres_url, server_of
 
 DEFAULT_ADDR = "127.0.0.1:50051"
 DEFAULT_MAX_MESSAGE_BYTES = 4 * 1024 * 1024
@@ -19,9 +21,10 @@ class MemoryServiceConfig:
     the OS choose; the server reports the port it bound).
     """
 
-    # The SQLite file (created if absent). Its folder must exist, so that a typo in the
-    # path fails at start instead of silently creating a fresh, empty store elsewhere.
-    db: Path
+    # The SQLite file (created if absent; its folder must exist, so that a typo in the
+    # path fails at start instead of silently creating a fresh, empty store elsewhere), or
+    # a postgresql:// URL (the database must exist; the schema is created in it).
+    db: Path | str
     # Where to listen. Loopback by default: the service holds a person's routine.
     addr: str = DEFAULT_ADDR
     # When set, writes need 'authorization: Bearer <token>'; reads stay open so the
@@ -38,11 +41,13 @@ class MemoryServiceConfig:
     grace_s: float = 2.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "db", Path(self.db))
-        if self.db.is_dir():
-            raise ValueError(f"db must be a file path, got the directory {str(self.db)!r}")
-        if not self.db.parent.is_dir():
-            raise ValueError(f"db folder does not exist: {str(self.db.parent)!r}")
+        if not (isinstance(self.db, str) and is_postgres_url(self.db)):
+            db = Path(self.db)
+            object.__setattr__(self, "db", db)
+            if db.is_dir():
+                raise ValueError(f"db must be a file path, got the directory {str(db)!r}")
+            if not db.parent.is_dir():
+                raise ValueError(f"db folder does not exist: {str(db.parent)!r}")
         split_addr(self.addr)
         if self.token is not None and (not self.token or any(c.isspace() for c in self.token)):
             raise ValueError(f"token must be non-empty and without spaces, got {self.token!r}")
@@ -65,6 +70,14 @@ class MemoryServiceConfig:
             raise ValueError(f"max_workers must be between 1 and 1024, got {self.max_workers}")
         if not 0 <= self.grace_s <= 60:
             raise ValueError(f"grace_s must be between 0 and 60 seconds, got {self.grace_s}")
+
+    @property
+    def db_label(self) -> str:
+        """The store as a log line may name it: the file, or PostgreSQL's host, port and
+        database (never a password)."""
+        if isinstance(self.db, Path):
+            return str(self.db)
+        return f"postgresql {server_of(self.db)}/{urlsplit(self.db).path.lstrip('/')}"
 
     @property
     def tls(self) -> bool:

@@ -15,8 +15,7 @@ from typing import Any, TextIO
 import grpc
 
 from pam.grpc_server import GrpcServer, run_until_stopped
-from pam.memory.sqlite_store import SqliteMemoryStore
-from pam.memory.store import MemoryStore
+from pam.memory.store import MemoryStore, open_store
 from pam.v1 import memory_pb2, memory_pb2_grpc
 from pam_memory_service.config import MemoryServiceConfig
 from pam_memory_service.servicer import MemoryServicer
@@ -75,7 +74,7 @@ class MemoryServer(GrpcServer):
     def __init__(self, config: MemoryServiceConfig, store: MemoryStore | None = None) -> None:
         self.config = config
         self._owns_store = store is None
-        self.store: MemoryStore = store or SqliteMemoryStore(config.db)
+        self.store: MemoryStore = store or open_store(config.db)
         self.servicer = MemoryServicer(self.store)
         size = config.max_message_bytes
         interceptors = [BearerTokenInterceptor(config.token)] if config.token else []
@@ -116,7 +115,7 @@ def run(config: MemoryServiceConfig, out: TextIO = sys.stdout, err: TextIO = sys
         lambda: MemoryServer(config),
         lambda server: (
             f"memory service listening on {server.address}"
-            f" (db {config.db}, tls {'on' if config.tls else 'off'},"
+            f" (db {config.db_label}, tls {'on' if config.tls else 'off'},"
             f" token {'required for writes' if config.token else 'off'})"
         ),
         out,

@@ -21,6 +21,7 @@ import threading
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from datetime import datetime
+from pathlib import Path
 from typing import Any, Literal, Protocol, runtime_checkable
 
 from pam.memory.codec import to_dict
@@ -339,3 +340,16 @@ class MemoryStore(Protocol):
     def close(self) -> None:
         """Release connections; running watches end."""
         ...
+
+
+def open_store(db: str | Path) -> MemoryStore:
+    """The store ``db`` names: a ``postgresql://`` URL, or the path of a SQLite file."""
+    from pam.memory.pg_store import is_postgres_url
+
+    if isinstance(db, str) and is_postgres_url(db):
+        from pam.memory.pg_store import PostgresMemoryStore
+
+        return PostgresMemoryStore(db)
+    from pam.memory.sqlite_store import SqliteMemoryStore
+
+    return SqliteMemoryStore(db)

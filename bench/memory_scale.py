@@ -1,0 +1,217 @@
+"""Many writers, many watchers, replicas killed: the memory service on PostgreSQL (or SQLite).
+
+Three figures, each against real ``pam serve memory`` processes on loopback:
+1. writers: W client threads, each on its own key, updating as fast as they can for
+   ``--seconds`` through two replicas on one database; updates per second, and every
+   acknowledged version checked in the history afterwards (lost or duplicated: 0).
+2. watchers: N watch streams on one key (half on each replica), a write every 50 ms
+   through the first one; p50/p99 from the start of the write to each watcher's event.
+3. kill -9: a replica is killed while writers stream updates through it, then restarted
+   on the same database, ``--rounds`` times; every acknowledged version must still be there.
+
+Targets (issue "Many robots"): >= 500 updates/s with 100 writers on 100 keys, 0 lost or
+duplicated; 100 watchers p99 <= 20 ms; 50 kill -9 rounds, 0 acknowledged versions lost.
+
+    .venv/bin/python bench/memory_scale.py                 # PostgreSQL, the full targets
+    .venv/bin/python bench/memory_scale.py --rounds 5      # quicker
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from contextlib import ExitStack
+from pathlib import Path
+
+from memory_latency import _pct
+from pam_memory_service.process import ServiceProcess
+from tqdm import tqdm
+
+from pam.memory.client import RemoteMemoryStore
+from pam.memory.model import ListMemory, Rule
+from pam.memory.store import MemoryKey, MemoryVersion, StoreError, VersionConflict
+
+
+def _memory(i: int) -> ListMemory:
+    return ListMemory(
+        rules=(
+            Rule(
+                f"Person taps the desk {i} times",
+                "Pick up the cup and place it next to the person.",
+            ),
+        )
+    )
+
+
+def _writer(store: RemoteMemoryStore, key: MemoryKey, until: threading.Event, acked: list) -> None:
+    """Update ``key`` until ``until`` is set or the server is gone; record each ack."""
+    version = store.get(key).version
+    while not until.is_set():
+        try:
+            version = store.update(key, _memory(version + 1), expected_version=version).version
+        except VersionConflict:
+            version = store.get(key).version
+            continue
+        except StoreError:
+            return
+        acked.append(version)
+
+
+def writers(urls: list[str], n: int, seconds: float) -> tuple[float, int, int]:
+    """(updates per second, lost, duplicated) for n writers on n keys over the replicas."""
+    clients = [RemoteMemoryStore(u, timeout=10) for u in urls]
+    keys = [MemoryKey(f"writer{i}", "list") for i in range(n)]
+    for key in keys:
+        clients[0].create(key, _memory(1), author="import")
+    acked: list[list[int]] = [[] for _ in keys]
+    until = threading.Event()
+    threads = [
+        threading.Thread(target=_writer, args=(clients[i % len(clients)], k, until, acked[i]))
+        for i, k in enumerate(keys)
+    ]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    until.wait(seconds)
+    until.set()
+    for t in threads:
+        t.join(30)
+    wall = time.perf_counter() - t0
+    lost = duplicated = 0
+    for key, mine in zip(keys, acked, strict=True):
+        history = [info.version for info in clients[0].history(key)]
+        lost += len(set(mine) - set(history))
+        duplicated += len(mine) - len(set(mine)) + len(history) - len(set(history))
+    for c in clients:
+        c.close()
+    return sum(map(len, acked)) / wall, lost, duplicated
+
+
+def watchers(urls: list[str], n: int, writes: int) -> list[float]:
+    """Seconds from the start of each write to each of n watchers receiving it."""
+    key = MemoryKey("watched", "list")
+    writer = RemoteMemoryStore(urls[0], timeout=10)
+    writer.create(key, _memory(1), author="import")
+    sent: dict[int, float] = {}
+    delays: list[float] = []
+    lock, stop = threading.Lock(), threading.Event()
+    ready = threading.Barrier(n + 1)
+
+    def follow(url: str) -> None:
+        with RemoteMemoryStore(url, timeout=10) as client:
+            for i, ev in enumerate(client.watch(key, stop=stop)):
+                now = time.perf_counter()
+                if i == 0:
+                    ready.wait(30)
+                elif isinstance(ev, MemoryVersion):
+                    with lock:
+                        delays.append(now - sent[ev.version])
+                    if ev.version == writes + 1:
+                        return
+
+    threads = [
+        threading.Thread(target=follow, args=(urls[i % len(urls)],), daemon=True) for i in range(n)
+    ]
+    for t in threads:
+        t.start()
+    ready.wait(60)
+    version = 1
+    for _ in range(writes):
+        sent[version + 1] = time.perf_counter()
+        version = writer.update(key, _memory(version + 1), expected_version=version).version
+        time.sleep(0.05)
+    for t in threads:
+        t.join(30)
+    stop.set()
+    writer.close()
+    return delays
+
+
+def kill_rounds(db: str | Path, rounds: int) -> tuple[int, int]:
+    """(acknowledged versions, of them lost) over ``rounds`` kill -9 of a replica mid-stream."""
+    keys = [MemoryKey(f"killed{i}", "list") for i in range(3)]
+    total = lost = 0
+    for r in tqdm(range(rounds), desc="kill -9 rounds", unit="round"):
+        acked: list[list[int]] = [[] for _ in keys]
+        with ServiceProcess(db) as server:
+            client = RemoteMemoryStore(server.address, timeout=5)
+            if r == 0:
+                for key in keys:
+                    client.create(key, _memory(1), author="import")
+            until = threading.Event()
+            threads = [
+                threading.Thread(target=_writer, args=(client, k, until, acked[i]))
+                for i, k in enumerate(keys)
+            ]
+            for t in threads:
+                t.start()
+            time.sleep(0.3)
+            server.kill()  # SIGKILL while the writers are mid-stream
+            until.set()
+            for t in threads:
+                t.join(30)
+            client.close()
+        with ServiceProcess(db) as server, RemoteMemoryStore(server.address) as client:
+            for key, mine in zip(keys, acked, strict=True):
+                history = {info.version for info in client.history(key)}
+                total += len(mine)
+                lost += len(set(mine) - history)
+            server.terminate()
+    return total, lost
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--db", choices=("postgres", "sqlite"), default="postgres")
+    parser.add_argument("--writers", type=int, default=100, help="writer threads, one key each")
+    parser.add_argument("--seconds", type=float, default=10.0, help="how long the writers run")
+    parser.add_argument("--watchers", type=int, default=100, help="watch streams")
+    parser.add_argument("--writes", type=int, default=50, help="writes the watchers see")
+    parser.add_argument("--rounds", type=int, default=50, help="kill -9 rounds (0: skip)")
+    args = parser.parse_args(argv)
+    with ExitStack() as stack:
+        if args.db == "postgres":
+            from pam.memory.pg_local import LocalPostgres
+
+            pg = stack.enter_context(LocalPostgres())
+            dbs: list[str | Path] = [pg.create_database(n) for n in ("writers", "watch", "kill")]
+            replicas = 2
+        else:
+            import tempfile
+
+            tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="pam-bench-")))
+            dbs, replicas = [tmp / f"{n}.db" for n in ("writers", "watch", "kill")], 1
+        print(f"memory service on {args.db}, {replicas} replica(s) per database")
+
+        servers = [stack.enter_context(ServiceProcess(dbs[0])) for _ in range(replicas)]
+        rate, lost, dup = writers([s.address for s in servers], args.writers, args.seconds)
+        print(
+            f"  {args.writers} writers on {args.writers} keys, {args.seconds:.0f} s:"
+            f" {rate:7.0f} updates/s   lost {lost}   duplicated {dup}   (target >= 500, 0, 0)"
+        )
+        # each open watch holds one of a replica's worker threads
+        workers = str(args.watchers // replicas + 16)
+        servers = [
+            stack.enter_context(ServiceProcess(dbs[1], "--max-workers", workers))
+            for _ in range(replicas)
+        ]
+        ms = [d * 1e3 for d in watchers([s.address for s in servers], args.watchers, args.writes)]
+        print(
+            f"  {args.watchers} watchers x {args.writes} writes: p50 {_pct(ms, 0.5):6.2f} ms"
+            f"   p99 {_pct(ms, 0.99):6.2f} ms   ({len(ms)} events; target p99 <= 20 ms)"
+        )
+        if args.rounds:
+            total, lost = kill_rounds(dbs[2], args.rounds)
+            print(
+                f"  kill -9 of a replica under writes, {args.rounds} rounds: {total} acknowledged"
+                f" versions, {lost} lost (target 0)"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
