@@ -17,9 +17,13 @@ from pam_reflector_service.config import ReflectorServiceConfig
 from pam_reflector_service.days import DayJoin
 from pam_reflector_service.service import ReflectorService
 
+from pam.bus.session import ZenohConfig, open_session
+from pam.day import load_day
+from pam.day.transfer import RecordingServer
 from pam.sim.generate import generate_day
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, decision_pb2
+from tests.bus.conftest import free_port
 
 
 class Clock:
@@ -141,3 +145,24 @@ def test_a_vlm_reflector_is_never_run_on_a_folder_without_frames(sim_day: Path, 
     assert s.reflect_day(msg(1, str(sim_day))) is True  # handled: not retried
     assert s.reflected == 0
     assert f"day 1: {sim_day} has no frames, and the vlm backend reflects on frames" in caplog.text
+
+
+def test_a_recording_on_another_host_is_fetched_over_the_bus(sim_day: Path, tmp_path, caplog):
+    """The camera's folder path means nothing on the reflector's host: the day comes over
+    Zenoh, whole, and reads the same as the camera's copy; a day nobody serves is logged."""
+    port = free_port()
+    camera_cfg = ZenohConfig(listen=(f"tcp/127.0.0.1:{port}",))
+    reflector_cfg = ZenohConfig(connect=(f"tcp/127.0.0.1:{port}",))
+    with open_session(camera_cfg) as camera, open_session(reflector_cfg) as bus:
+        server = RecordingServer(camera, "desk", sim_day.parent)
+        s = service("embedded")
+        s.session = bus
+        elsewhere = msg(1, f"/camera-host/recordings/{sim_day.name}", "fb")
+        end = s.fetched(elsewhere, tmp_path)
+        server.close()
+        assert end is not None and end.feedback == "fb"
+        assert Path(end.recording_dir) == tmp_path / sim_day.name
+        here = load_day(Path(end.recording_dir), check_frames=False).observation()
+        assert here == load_day(sim_day, check_frames=False).observation()
+        assert s.fetched(msg(2, "/camera-host/recordings/day_02"), tmp_path) is None
+    assert "day 2: /camera-host/recordings/day_02 is not on this host" in caplog.text

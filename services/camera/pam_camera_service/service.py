@@ -20,6 +20,7 @@ from pam.bus import keys
 from pam.bus.keys import CAMERA_DAY_RECORDED, SIM_EVENTS
 from pam.bus.service import declare_health
 from pam.bus.session import decode, open_session, publish, subscribe
+from pam.day.transfer import RecordingServer
 from pam.memory.catalog import TaskCatalog, builtin_catalog
 from pam.v1 import common_pb2, decision_pb2, perception_pb2
 from pam_camera_service import feed
@@ -103,6 +104,8 @@ class CameraService:
                             self._put,
                         )
                     )
+            # Finished days go to hosts that share no disk with this one (the reflector).
+            served = RecordingServer(session, robot, cfg.record_dir) if cfg.record_dir else None
             source = self._start_source(session)
             # Declared last, so that a peer that sees the token also sees the subscriptions.
             token = declare_health(session, robot, "camera")
@@ -121,6 +124,8 @@ class CameraService:
                     sub.undeclare()
                 if self.recorder is not None:
                     self.recorder.close()
+                if served is not None:
+                    served.close()
                 token.undeclare()
         return 0
 

@@ -20,14 +20,19 @@ down) stays queued and is retried, so no day is lost.
 from __future__ import annotations
 
 import logging
+import shutil
+import tempfile
 import threading
 from pathlib import Path
+
+import zenoh
 
 from pam.bus import keys
 from pam.bus.keys import CAMERA_DAY_RECORDED
 from pam.bus.service import declare_health
 from pam.bus.session import open_session, subscribe
 from pam.day import DayFormatError, load_day
+from pam.day.transfer import TransferError, fetch_day
 from pam.memory import diff
 from pam.memory.store import MemoryKey, MemoryStore, NotFound, StoreError, VersionConflict
 from pam.perception import RobotOutcome
@@ -50,6 +55,7 @@ class ReflectorService:
         self._lock = threading.Lock()
         self.reflected = 0
         self.reflector = self._make_reflector()
+        self.session: zenoh.Session | None = None
 
     def _make_reflector(self):
         c = self.config
@@ -208,9 +214,30 @@ class ReflectorService:
         )
         return finished.as_day_end(finished.sim_dir)
 
+    def fetched(self, end: decision_pb2.DayEnd, into: Path) -> decision_pb2.DayEnd | None:
+        """``end`` itself when its folder is on this host; else the camera's recording
+        fetched over the bus into ``into`` (hosts that share no disk), or None (logged)."""
+        folder = Path(end.recording_dir)
+        if folder.is_dir() or self.session is None:
+            return end
+        try:
+            local = fetch_day(self.session, self.config.robot, folder.name, into)
+        except TransferError as exc:
+            log.error("day %d: %s is not on this host: %s", end.time.day, folder, exc)
+            return None
+        files = sum(1 for p in local.rglob("*") if p.is_file())
+        print(f"day {end.time.day}: fetched {folder.name} over the bus ({files} files)", flush=True)
+        copy = decision_pb2.DayEnd()
+        copy.CopyFrom(end)
+        copy.recording_dir = str(local)
+        return copy
+
     def run(self) -> int:
         c = self.config
         with open_session(c.zenoh) as session:
+            self.session = session
+            # Where recordings from another host are fetched to (each removed once reflected).
+            self._fetch_dir = Path(tempfile.mkdtemp(prefix="pam-reflector-"))
             subs = [
                 subscribe(
                     session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
@@ -234,6 +261,7 @@ class ReflectorService:
             try:
                 self._serve_days()
             finally:
+                shutil.rmtree(self._fetch_dir, ignore_errors=True)
                 token.undeclare()
                 for s in subs:
                     s.undeclare()
@@ -246,9 +274,13 @@ class ReflectorService:
                 log.warning("day %d: a %s came after the day was handled; ignored", n, which)
             for finished in self.days.ready():
                 end = self.folder_for(finished)
+                if end is not None and finished.recording_dir:
+                    end = self.fetched(end, self._fetch_dir)
                 if end is None:
                     continue
                 while not self.reflect_day(end) and not self.stop.wait(1.0):
                     pass
+                if end.recording_dir.startswith(str(self._fetch_dir)):
+                    shutil.rmtree(end.recording_dir, ignore_errors=True)  # the camera keeps it
                 if c.max_days and self.reflected >= c.max_days:
                     return

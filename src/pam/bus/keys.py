@@ -173,6 +173,15 @@ CAMERA_DAY_RECORDED = Notice(
     rate="once a day, after robot_sim's DAY_END",
 )
 
+CAMERA_RECORDING = Queryable(
+    "pam/{robot}/camera/recording",
+    request="empty; query <key>/day_NN/** with consolidation=ConsolidationMode.NONE",
+    reply="<key>/day_NN/.manifest.json (JSON: path, size, sha256 of every file), then one"
+    " reply per file of that finished day folder, keyed <key>/day_NN/<path>, raw bytes",
+    server="camera (with --record-dir; pam.day.transfer.RecordingServer)",
+    clients="reflector (a recording_dir that is not on its host: pam.day.transfer.fetch_day)",
+)
+
 
 def health_key(robot: str, service: str) -> str:
     """The liveliness token a running service declares: pam/<robot>/health/<service>."""

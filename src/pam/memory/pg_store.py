@@ -130,6 +130,7 @@ class PostgresMemoryStore:
         # memory row id -> (notifications seen, the latest version they named; 0: deleted)
         self._notified: dict[int, tuple[int, int]] = {}
         self._versions: dict[tuple[int, int], MemoryVersion] = {}  # the watchers' cache
+        self._fetching = threading.Lock()
         self._epoch = 0  # bumped when the listener reconnects: everyone re-reads
         self._listener: threading.Thread | None = None
         self._listening = threading.Event()
@@ -390,16 +391,17 @@ class PostgresMemoryStore:
 
     def _cached(self, key: MemoryKey, mid: int, version: int) -> MemoryVersion:
         """A version, read once per store however many watch it (versions never change)."""
-        with self._wake:
-            hit = self._versions.get((mid, version))
-        if hit is not None:
-            return hit
-        mv = self._run(lambda conn: self._version(conn, key, mid, version), write=False)
-        with self._wake:
-            self._versions[(mid, version)] = mv
-            while len(self._versions) > VERSION_CACHE:
-                self._versions.pop(next(iter(self._versions)))
-        return mv
+        with self._fetching:  # one read when many watchers wake for the same version
+            with self._wake:
+                hit = self._versions.get((mid, version))
+            if hit is not None:
+                return hit
+            mv = self._run(lambda conn: self._version(conn, key, mid, version), write=False)
+            with self._wake:
+                self._versions[(mid, version)] = mv
+                while len(self._versions) > VERSION_CACHE:
+                    self._versions.pop(next(iter(self._versions)))
+            return mv
 
     # --- notifications -----------------------------------------------------------------
 
