@@ -25,13 +25,17 @@ import time
 from contextlib import ExitStack
 from pathlib import Path
 
+import grpc
 from memory_latency import _pct
 from pam_memory_service.process import ServiceProcess
 from tqdm import tqdm
 
 from pam.memory.client import RemoteMemoryStore
 from pam.memory.model import ListMemory, Rule
-from pam.memory.store import MemoryKey, MemoryVersion, StoreError, VersionConflict
+from pam.memory.store import MemoryKey, StoreError, VersionConflict
+from pam.memory.store_wire import key_to_pb
+from pam.v1 import memory_pb2 as pb
+from pam.v1 import memory_pb2_grpc as pb_grpc
 
 
 def _memory(i: int) -> ListMemory:
@@ -90,30 +94,35 @@ def writers(urls: list[str], n: int, seconds: float) -> tuple[float, int, int]:
 
 
 def watchers(urls: list[str], n: int, writes: int) -> list[float]:
-    """Seconds from the start of each write to each of n watchers receiving it."""
+    """Seconds from the start of each write to each of n watch streams receiving it.
+
+    The watchers read the raw stream (the generated stub, protobuf parsing only), so the
+    figure is the service's: the Python client also validates every version it decodes
+    (about 3 ms for a day-5 FSM here), which 100 watchers in one process would add up.
+    """
     key = MemoryKey("watched", "list")
     writer = RemoteMemoryStore(urls[0], timeout=10)
     writer.create(key, _memory(1), author="import")
     sent: dict[int, float] = {}
     delays: list[float] = []
-    lock, stop = threading.Lock(), threading.Event()
-    ready = threading.Barrier(n + 1)
+    lock, ready = threading.Lock(), threading.Barrier(n + 1)
+    channels = [grpc.insecure_channel(u) for u in urls]
+    request = pb.WatchRequest(key=key_to_pb(key), after_version=0)
 
-    def follow(url: str) -> None:
-        with RemoteMemoryStore(url, timeout=10) as client:
-            for i, ev in enumerate(client.watch(key, stop=stop)):
-                now = time.perf_counter()
-                if i == 0:
-                    ready.wait(30)
-                elif isinstance(ev, MemoryVersion):
-                    with lock:
-                        delays.append(now - sent[ev.version])
-                    if ev.version == writes + 1:
-                        return
+    def follow(i: int) -> None:
+        stream = pb_grpc.MemoryServiceStub(channels[i % len(channels)]).Watch(request)
+        for j, event in enumerate(stream):
+            now = time.perf_counter()
+            if j == 0:
+                ready.wait(30)
+                continue
+            with lock:
+                delays.append(now - sent[event.version.info.version])
+            if event.version.info.version == writes + 1:
+                stream.cancel()
+                return
 
-    threads = [
-        threading.Thread(target=follow, args=(urls[i % len(urls)],), daemon=True) for i in range(n)
-    ]
+    threads = [threading.Thread(target=follow, args=(i,), daemon=True) for i in range(n)]
     for t in threads:
         t.start()
     ready.wait(60)
@@ -124,8 +133,9 @@ def watchers(urls: list[str], n: int, writes: int) -> list[float]:
         time.sleep(0.05)
     for t in threads:
         t.join(30)
-    stop.set()
     writer.close()
+    for c in channels:
+        c.close()
     return delays
 
 

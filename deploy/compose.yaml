@@ -61,7 +61,10 @@ services:
   memory:
     <<: *pam-service
     depends_on: {}
-    command: ["serve", "memory", "--db", "/data/memory.db", "--addr", "0.0.0.0:50051"]
+    # PAM_MEMORY_DB: the SQLite file on the memory-db volume (default), or with the
+    # 'postgres' profile postgresql://pam:${PAM_PG_PASSWORD}@postgres:5432/pam. Until the
+    # database answers the service exits 1 at start and is restarted.
+    command: ["serve", "memory", "--db", "${PAM_MEMORY_DB:-/data/memory.db}", "--addr", "0.0.0.0:50051"]
     healthcheck:
       test: ["CMD", "python", "-m", "pam.healthcheck", "grpc", "127.0.0.1:50051"]
       interval: 5s
@@ -257,6 +260,29 @@ services:
     volumes:
       - ./zenoh/client.json5:/etc/pam/zenoh-client.json5:ro
 
+  # PostgreSQL for the memory service (profile 'postgres'), so that memory replicas and
+  # machines share one store (services/memory/README.md):
+  #   PAM_PG_PASSWORD=... PAM_MEMORY_DB=postgresql://pam:...@postgres:5432/pam \
+  #       docker compose --profile postgres up
+  # Not published on the host: only the compose network reaches it.
+  postgres:
+    image: docker.io/library/postgres:16-bookworm
+    profiles: [postgres]
+    restart: unless-stopped
+    stop_grace_period: 30s
+    environment:
+      POSTGRES_USER: pam
+      POSTGRES_DB: pam
+      POSTGRES_PASSWORD: ${PAM_PG_PASSWORD:-}
+    healthcheck:
+      test: ["CMD", "pg_isready", "-U", "pam", "-d", "pam"]
+      interval: 5s
+      timeout: 5s
+      retries: 12
+      start_period: 20s
+    volumes:
+      - pg-data:/var/lib/postgresql/data
+
   # The VLM for System 2 on a GPU machine (profile 'gpu'); on a separate machine run only
   # this block there and point --vlm-url at it (deploy/README.md).
   vllm:
@@ -293,5 +319,6 @@ services:
 
 volumes:
   memory-db: {} # the SQLite file of every memory version: back this volume up
+  pg-data: {} # with the 'postgres' profile: the database of every memory version
   runs: {} # day folders: the simulator's ground truth and the camera's recordings
   hf-cache: {} # model weights for vLLM

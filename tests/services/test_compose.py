@@ -17,6 +17,7 @@ from typing import Any
 import grpc
 import pytest
 import yaml
+from pam_memory_service.cli import config_from_args
 
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
@@ -376,3 +377,15 @@ def test_an_unknown_routine_in_the_compose_variables_is_exit_2_with_one_line() -
     assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "no routine file 'no_such_routine'" in lines[0], p.stderr
+
+
+def test_the_postgres_profile_backs_the_memory_service() -> None:
+    pg = SERVICES["postgres"]
+    assert pg["profiles"] == ["postgres"] and "ports" not in pg  # the compose network only
+    assert "pg_isready" in pg["healthcheck"]["test"]
+    assert any(v.startswith("pg-data:") for v in pg["volumes"])
+    env = {**ENV, "PAM_MEMORY_DB": "postgresql://pam:pw@postgres:5432/pam"}
+    cmd = [interpolate(str(a), env) for a in SERVICES["memory"]["command"]]
+    config = config_from_args(build_parser().parse_args(cmd))
+    assert config.db == "postgresql://pam:pw@postgres:5432/pam"
+    assert config.db_label == "postgresql postgres:5432/pam"  # never the password

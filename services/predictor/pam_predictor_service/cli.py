@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import textwrap
+from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.service import service_main, serving
@@ -16,6 +17,7 @@ def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
         routine=args.routine,
         robot=args.robot,
         memory_addr=args.memory_addr,
+        memory_tls_ca=args.memory_tls_ca,
         memory_user=args.memory_user,
         memory_name=args.memory_name,
         executor_addr=args.executor_addr,
@@ -60,6 +62,12 @@ def register(services: argparse._SubParsersAction) -> None:
         help="routine whose catalogue to use",
     )
     p.add_argument("--memory-addr", metavar="HOST:PORT", help="memory service (absent: zero-shot)")
+    p.add_argument(
+        "--memory-tls-ca",
+        type=Path,
+        metavar="PEM",
+        help="speak TLS to the memory service, trusting this CA (the service's --tls-cert chain)",
+    )
     p.add_argument("--memory-user", default="demo", help="whose memory (default %(default)s)")
     p.add_argument("--memory-name", default="fsm", help="which memory (default %(default)s)")
     p.add_argument(

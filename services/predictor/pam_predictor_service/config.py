@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from pam.bus.session import ZenohConfig
 
@@ -12,6 +13,7 @@ class PredictorServiceConfig:
     routine: str = "scenario_a"  # whose task catalogue to use (a shipped name or a file)
     robot: str = "desk"  # the robot name in every Zenoh key
     memory_addr: str | None = None  # memory service HOST:PORT; None: no memory (zero-shot)
+    memory_tls_ca: Path | None = None  # speak TLS to the memory service, trusting this CA (PEM)
     memory_user: str = "demo"
     memory_name: str = "fsm"
     executor_addr: str | None = None  # executor service HOST:PORT; None: decide, never dispatch
@@ -28,6 +30,8 @@ class PredictorServiceConfig:
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
 
     def __post_init__(self) -> None:
+        if self.memory_tls_ca is not None and not Path(self.memory_tls_ca).is_file():
+            raise ValueError(f"memory_tls_ca file not found: {str(self.memory_tls_ca)!r}")
         if self.backend not in ("embedded", "vlm"):
             raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
         if self.backend == "vlm":  # the server's settings, checked before anything starts

@@ -85,7 +85,9 @@ class PredictorService:
         key = MemoryKey(self.config.memory_user, self.config.memory_name)
         after = 0
         while not self.stop.is_set():
-            store = RemoteMemoryStore(self.config.memory_addr, timeout=5.0)
+            store = RemoteMemoryStore(
+                self.config.memory_addr, tls_ca=self.config.memory_tls_ca, timeout=5.0
+            )
             try:
                 for event in store.watch(key, after_version=after, stop=self.stop):
                     if isinstance(event, MemoryDeleted):

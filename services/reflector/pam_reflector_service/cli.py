@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import textwrap
+from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.service import service_main, serving
@@ -14,6 +15,7 @@ def config_from_args(args: argparse.Namespace) -> ReflectorServiceConfig:
     """The validated config the flags describe (ValueError naming the bad value)."""
     return ReflectorServiceConfig(
         memory_addr=args.memory_addr,
+        memory_tls_ca=args.memory_tls_ca,
         routine=args.routine,
         robot=args.robot,
         memory_user=args.memory_user,
@@ -62,6 +64,12 @@ def register(services: argparse._SubParsersAction) -> None:
         default="scenario_a",
         metavar="NAME|FILE",
         help="routine whose catalogue rules use",
+    )
+    p.add_argument(
+        "--memory-tls-ca",
+        type=Path,
+        metavar="PEM",
+        help="speak TLS to the memory service, trusting this CA (the service's --tls-cert chain)",
     )
     p.add_argument("--memory-user", default="demo")
     p.add_argument("--memory-name", default="fsm")

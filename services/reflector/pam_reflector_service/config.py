@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from pam.bus.session import ZenohConfig
 
@@ -10,6 +11,7 @@ from pam.bus.session import ZenohConfig
 @dataclass(frozen=True)
 class ReflectorServiceConfig:
     memory_addr: str  # memory service HOST:PORT (where new versions are written)
+    memory_tls_ca: Path | None = None  # speak TLS to the memory service, trusting this CA (PEM)
     routine: str = "scenario_a"  # whose task catalogue rules must use
     robot: str = "desk"
     memory_user: str = "demo"
@@ -32,6 +34,8 @@ class ReflectorServiceConfig:
     join_wait_s: float = 30.0
 
     def __post_init__(self) -> None:
+        if self.memory_tls_ca is not None and not Path(self.memory_tls_ca).is_file():
+            raise ValueError(f"memory_tls_ca file not found: {str(self.memory_tls_ca)!r}")
         if ":" not in self.memory_addr or not self.memory_addr.rsplit(":", 1)[1].isdigit():
             raise ValueError(f"memory_addr must be HOST:PORT, got {self.memory_addr!r}")
         if self.kind not in ("fsm", "list"):

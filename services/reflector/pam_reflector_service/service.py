@@ -104,7 +104,9 @@ class ReflectorService:
             for t, k in sorted(decisions)
             if 0 <= k < len(self.catalog)
         )
-        store = RemoteMemoryStore(c.memory_addr, token=c.memory_token, timeout=10.0)
+        store = RemoteMemoryStore(
+            c.memory_addr, token=c.memory_token, tls_ca=c.memory_tls_ca, timeout=10.0
+        )
         try:
             feedback = self._feedback(store, key, end)
             material = day.observation(feedback=feedback, robot=robot or None)
