@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -12,7 +11,6 @@ from pam_memory_service.server import MemoryServer
 
 from pam import memory
 from pam.memory.model import Memory
-from pam.memory.pg_local import LocalPostgres, PostgresUnavailable
 from pam.memory.sqlite_store import SqliteMemoryStore
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "memories"
@@ -48,26 +46,6 @@ def make_server(tmp_path: Path) -> Iterator[Callable[..., MemoryServer]]:
     yield make
     for s in servers:
         s.stop(0)
-
-
-@pytest.fixture(scope="session")
-def postgres() -> Iterator[LocalPostgres]:
-    """One throwaway PostgreSQL cluster for the session (each test gets its own database)."""
-    try:
-        cluster = LocalPostgres(fsync=False)
-    except PostgresUnavailable as exc:
-        pytest.skip(f"PostgreSQL cannot start here: {exc}")
-    yield cluster
-    cluster.stop()
-
-
-@pytest.fixture
-def pg_url(postgres: LocalPostgres) -> str:
-    """The URL of a fresh, empty database on the session's cluster."""
-    return postgres.create_database(f"t{next(_DATABASES)}")
-
-
-_DATABASES = itertools.count(1)
 
 
 @pytest.fixture
