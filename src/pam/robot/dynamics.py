@@ -78,6 +78,7 @@ class Fr3Dynamics:
         self.data = self.model.createData()
         self.tcp_id = self.model.getFrameId(TCP_FRAME)
         self.flange_id = self.model.getFrameId(FLANGE_FRAME)
+        self._lower = np.tril_indices(desc.ARM_DOF, -1)
 
     def full_state(self, q_arm: np.ndarray, finger: float) -> np.ndarray:
         """The 9-vector configuration: arm joints (rad) and each finger's travel (m)."""
@@ -98,8 +99,8 @@ class Fr3Dynamics:
         jac = pin.getFrameJacobian(
             self.model, self.data, self.tcp_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        upper = self.data.M[:n, :n]  # crba fills the upper triangle only
-        mass = np.triu(upper) + np.triu(upper, 1).T
+        mass = self.data.M[:n, :n].copy()  # crba fills the upper triangle only
+        mass[self._lower] = mass.T[self._lower]  # (np.triu twice costs 4x as much)
         return Terms(
             mass=mass,
             nle=self.data.nle[:n].copy(),

@@ -191,13 +191,8 @@ def _hollow_bowl(spec: mujoco.MjSpec, obj: ObjectSpec, rim_yaw: float) -> GraspF
             rgba=[*obj.color, 1.0],
         )
     # A wall segment centred on the grasp direction, so the fingers close on a flat face.
-    a, z = rim_yaw, max(0.0, hz - GRIP_DEPTH)
-    site = body.add_site(
-        name=f"{obj.name}_grasp",
-        pos=[(r - BOWL_WALL / 2) * math.cos(a), (r - BOWL_WALL / 2) * math.sin(a), z],
-        quat=_yaw_quat(a),
-        group=5,
-    )
+    pos, _, frame = _site_geometry(obj, _footprint(obj, False), rim_yaw)
+    site = body.add_site(name=f"{obj.name}_grasp", pos=pos, quat=_yaw_quat(rim_yaw), group=5)
     body.add_geom(
         name=f"{obj.name}_grip",
         type=G.mjGEOM_BOX,
@@ -206,17 +201,53 @@ def _hollow_bowl(spec: mujoco.MjSpec, obj: ObjectSpec, rim_yaw: float) -> GraspF
         quat=site.quat,
         rgba=[*obj.color, 1.0],
     )
-    height = hz + z
-    return GraspFrame(site.name, (BOWL_WALL / 2, 0.02, min(height, GRIP_HALF_HEIGHT)), height)
+    return GraspFrame(site.name, frame.half_extents, frame.height)
 
 
-def _box_grasp(body: mujoco.MjsBody, name: str, half: tuple[float, ...]) -> GraspFrame:
+def _box_grasp(body: mujoco.MjsBody, obj: ObjectSpec, half: tuple[float, ...]) -> GraspFrame:
     """A grasp site on the object's axis, :data:`GRIP_DEPTH` below its top at most."""
+    pos, _, frame = _site_geometry(obj, half, None)
+    site = body.add_site(name=f"{obj.name}_grasp", pos=pos, group=5)
+    return GraspFrame(site.name, frame.half_extents, frame.height)
+
+
+def _is_rim_grasped(obj: ObjectSpec) -> bool:
+    """Too wide to close across (the bowl): grasped at its rim."""
+    return obj.shape == "cylinder" and obj.size[0] * 2 > 0.07
+
+
+def _site_geometry(
+    obj: ObjectSpec, half: tuple[float, ...], rim_yaw: float | None
+) -> tuple[list[float], float, GraspFrame]:
+    """The grasp site in the object's frame: position (m), yaw (rad) and the frame the
+    skill is told (``site`` empty). ``rim_yaw`` (rad, object frame): a rim grasp there."""
     hz = half[2]
     z = max(0.0, hz - GRIP_DEPTH)
-    site = body.add_site(name=f"{name}_grasp", pos=[0.0, 0.0, z], group=5)
     height = hz + z
-    return GraspFrame(site.name, (half[0], half[1], min(height, GRIP_HALF_HEIGHT)), height)
+    if rim_yaw is None:
+        return (
+            [0.0, 0.0, z],
+            0.0,
+            GraspFrame("", (half[0], half[1], min(height, GRIP_HALF_HEIGHT)), height),
+        )
+    rho = obj.size[0] - BOWL_WALL / 2
+    frame = GraspFrame("", (BOWL_WALL / 2, 0.02, min(height, GRIP_HALF_HEIGHT)), height)
+    return [rho * math.cos(rim_yaw), rho * math.sin(rim_yaw), z], rim_yaw, frame
+
+
+def grasp_site(obj: ObjectSpec, crumpled: bool = False) -> tuple[np.ndarray, float, GraspFrame]:
+    """Where :func:`build_arm_desk` without jitter puts ``obj``'s grasp site, in the object's
+    frame: position (m), yaw (rad) and the :class:`GraspFrame` the skill is told. An arm
+    that sees only an object's pose (the executor on the bus) grasps from this model."""
+    half = _footprint(obj, crumpled)
+    rim = RIM_ANGLE - _grasp_yaw(obj, half) if _is_rim_grasped(obj) else None
+    pos, yaw, frame = _site_geometry(obj, half, rim)
+    return np.array(pos), yaw, GraspFrame(f"{obj.name}_grasp", frame.half_extents, frame.height)
+
+
+def half_height(obj: ObjectSpec, crumpled: bool = False) -> float:
+    """The object's centre above the surface it rests on (m)."""
+    return _half_height(obj, crumpled)
 
 
 HAND_YAW = 3 * math.pi / 4  # rad: the hand's x axis, world frame, for every grasp
@@ -262,13 +293,16 @@ def build_arm_desk(
     rng: np.random.Generator | None = None,
     jitter: float = 0.015,
     yaw_jitter: float = 0.3,
+    crumple_wipes: bool = False,
 ) -> ArmDesk:
     """Compose, compile and settle the desk with the FR3, the objects where ``world`` says.
 
     With ``rng``, every object resting on a surface is jittered by up to ``jitter`` m in x
     and y and ``yaw_jitter`` rad in yaw. Objects the person holds float at their hand
     (gravity compensated: they stay put unless the arm hits them); objects 'gone' are
-    parked out of the scene. The mannequin is posed from ``world.person``.
+    parked out of the scene. The mannequin is posed from ``world.person``. With
+    ``crumple_wipes`` a wet wipe is the crumpled wad whatever its state (a live day's wipe
+    is used later in the day; MuJoCo cannot reshape it then).
     """
     objects = tuple(world.specs.values())
     spec, arm = build_desk(objects)
@@ -285,7 +319,7 @@ def build_arm_desk(
     present: list[str] = []
     for obj in objects:
         place = world.place_of(obj.name)
-        crumpled = "wipe" in obj.name and world.objects[obj.name].state == "used"
+        crumpled = "wipe" in obj.name and (crumple_wipes or world.objects[obj.name].state == "used")
         body = spec.body(obj.name)
         _set_object_physics(spec, obj)
         if crumpled:
@@ -313,13 +347,13 @@ def build_arm_desk(
             hinge.stiffness = [50.0, 0.0, 0.0]
             hinge.springref = LID_OPEN_RAD if world.objects[obj.name].state == "open" else 0.0
             hinge.damping = [2.0, 0.0, 0.0]
-        if obj.shape == "cylinder" and obj.size[0] * 2 > 0.07:
+        if _is_rim_grasped(obj):
             # Too wide to close across: grasp the rim at world angle RIM_ANGLE. The hand's
             # long side lies along the radius there, clear of the neighbours on the shelf
             # (they stand along x), and the grasp point is off the arm's base.
             grasps[obj.name] = _hollow_bowl(spec, obj, RIM_ANGLE - yaw)
         else:
-            grasps[obj.name] = _box_grasp(body, obj.name, half)
+            grasps[obj.name] = _box_grasp(body, obj, half)
 
     model = spec.compile()
     data = mujoco.MjData(model)

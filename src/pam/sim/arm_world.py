@@ -9,7 +9,7 @@ scene was built from) and from the mannequin's forearms coming within 1 cm of an
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -17,6 +17,7 @@ import numpy as np
 from pam.executor.world import DESTINATION_PLACE
 from pam.robot.skill import PlaceRegion
 from pam.sim.arm_scene import AREAS, DESK, NEAR_PERSON, STORAGE, TRASH, ArmDesk, storage_slot
+from pam.sim.layout import DeskLayout
 from pam.sim.world import World
 
 TOUCH_DISTANCE = 0.01  # m between a forearm and an object that counts as touching
@@ -36,6 +37,54 @@ def _geoms_under(model: mujoco.MjModel, body: int) -> frozenset[int]:
         return False
 
     return frozenset(g for g in range(model.ngeom) if below(int(model.geom_bodyid[g])))
+
+
+def free_region(
+    layout: DeskLayout,
+    location: str,
+    name: str,
+    centres: Mapping[str, np.ndarray],
+    offset: tuple[float, float],
+    lift: float,
+    clear: Callable[[tuple[float, float], float], bool] = lambda spot, z: True,
+) -> PlaceRegion | None:
+    """The skill's target for putting ``name`` at a catalogue ``location``, or ``None``.
+
+    The first of the object's candidate spots (:func:`spots`) that is
+    :data:`SPOT_CLEARANCE` from every other object's centre in ``centres`` (world, m) and
+    passes ``clear(spot, surface_z)``, else its own spot; shifted by ``offset`` (the grasp
+    frame's xy offset from the object's centre, m) and raised by ``lift`` (m, the grasp
+    frame's notional surface above the real one).
+    """
+    place = DESTINATION_PLACE.get(location)
+    if place not in AREAS:
+        return None
+    area = AREAS[place]
+    candidates = spots(layout, place, name)
+
+    def free(spot: tuple[float, float]) -> bool:
+        return all(
+            np.linalg.norm(np.subtract(spot, c[:2])) > SPOT_CLEARANCE
+            for o, c in centres.items()
+            if o != name
+        )
+
+    spot = next((s for s in candidates if free(s) and clear(s, area.z)), candidates[0])
+    centre = (float(spot[0] + offset[0]), float(spot[1] + offset[1]), area.z + lift)
+    return PlaceRegion(centre=centre, half_size=REGION_HALF)
+
+
+def spots(layout: DeskLayout, place: str, name: str) -> list[tuple[float, float]]:
+    """Candidate spots of ``place`` for ``name``, its own first: its shelf slot, its place
+    next to the person (``DeskLayout``), the bin's centre."""
+    if place == "storage":
+        own = layout.storage_slot[name]
+        return [storage_slot(k) for k in (own, *(k for k in range(8) if k != own))]
+    if place == "trash":
+        cx, cy = TRASH.centre
+        return [(cx, cy), (cx - 0.04, cy), (cx + 0.04, cy)]
+    x, y, _ = layout.resting(name, "near_person")
+    return [(x, y), (x + 0.12, y), (x - 0.12, y), (x + 0.24, y), (x - 0.24, y)]
 
 
 class DeskArmWorld:
@@ -89,45 +138,23 @@ class DeskArmWorld:
         return self.held | self.touching | frozenset(near)
 
     def destination(self, location: str, name: str) -> PlaceRegion | None:
-        place = DESTINATION_PLACE.get(location)
-        if place not in AREAS or name not in self.desk.grasps:
+        if name not in self.desk.grasps:
             return None
-        area = AREAS[place]
-        spot = next(
-            (
-                s
-                for s in self._spots(place, name)
-                if self._free(s, name) and self._clear_of_person(s, area.z, name)
-            ),
-            self._spots(place, name)[0],
-        )
+        centres = {o: self.desk.body_position(o) for o in self.desk.present}
         # The skill places the grasp frame: shift the spot by the frame's offset from the
         # body centre (the bowl's rim), so that the body lands on the spot.
-        offset = self.desk.grasp_pose(name)[:2] - self.desk.body_position(name)[:2]
-        lift = self.desk.grasps[name].lift
-        centre = (float(spot[0] + offset[0]), float(spot[1] + offset[1]), area.z + lift)
-        return PlaceRegion(centre=centre, half_size=REGION_HALF)
-
-    # --- helpers ----------------------------------------------------------------------
-    def _spots(self, place: str, name: str) -> list[tuple[float, float]]:
-        """Candidate spots, the object's own first: its shelf slot, its place next to the
-        person (``DeskLayout``), the bin's centre."""
-        if place == "storage":
-            own = self.layout.storage_slot[name]
-            return [storage_slot(k) for k in (own, *(k for k in range(8) if k != own))]
-        if place == "trash":
-            cx, cy = TRASH.centre
-            return [(cx, cy), (cx - 0.04, cy), (cx + 0.04, cy)]
-        x, y, _ = self.layout.resting(name, "near_person")
-        return [(x, y), (x + 0.12, y), (x - 0.12, y), (x + 0.24, y), (x - 0.24, y)]
-
-    def _free(self, spot: tuple[float, float], name: str) -> bool:
-        return all(
-            np.linalg.norm(np.subtract(spot, self.desk.body_position(o)[:2])) > SPOT_CLEARANCE
-            for o in self.desk.present
-            if o != name
+        offset = self.desk.grasp_pose(name)[:2] - centres[name][:2]
+        return free_region(
+            self.layout,
+            location,
+            name,
+            centres,
+            (float(offset[0]), float(offset[1])),
+            self.desk.grasps[name].lift,
+            lambda spot, z: self._clear_of_person(spot, z, name),
         )
 
+    # --- helpers ----------------------------------------------------------------------
     def _clear_of_person(self, spot: tuple[float, float], surface: float, name: str) -> bool:
         """Whether the object set on ``spot`` stays :data:`PERSON_CLEARANCE` from both of the
         mannequin's forearms (a seated person's typing hands rest next to the desk's spots)."""

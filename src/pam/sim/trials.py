@@ -34,6 +34,7 @@ from pam.executor.status import Phase, Refusal
 from pam.executor.world import DESTINATION_PLACE
 from pam.memory.catalog import Task
 from pam.robot.controller import ArmController, ControllerConfig
+from pam.robot.safety import Workspace
 from pam.robot.skill import PickPlaceSkill, PickPlaceTask, SkillConfig
 from pam.sim.arm_scene import AREAS, ArmDesk, build_arm_desk
 from pam.sim.arm_world import DeskArmWorld
@@ -126,7 +127,13 @@ CARRY_HEIGHT = 0.37  # m above the desk top: the TCP's height while carrying
 
 
 def desk_skill_config(desk: ArmDesk, task: PickPlaceTask) -> SkillConfig:
-    """The skill's parameters at the desk, for one task.
+    """The skill's parameters at the desk, for one task (:func:`skill_config_at`)."""
+    return skill_config_at(desk.workspace, float(desk.grasp_pose(task.object_name)[2]), task)
+
+
+def skill_config_at(workspace: Workspace, grasp_z: float, task: PickPlaceTask) -> SkillConfig:
+    """The skill's parameters at the desk, for one task whose grasp frame is at ``grasp_z``
+    (m, world): the same for the trials and for the executor on the bus.
 
     The OSC carries no payload model: a 0.5 kg box sags the TCP by ~7 mm at the desk's
     reach, so a phase counts as reached within 15 mm (the regions are 10 cm wide). At the
@@ -137,10 +144,9 @@ def desk_skill_config(desk: ArmDesk, task: PickPlaceTask) -> SkillConfig:
     its elbow singularity over the far side of the desk. It clears an open laptop lid.
     At 0.2 m/s the longest task takes ~30 s, so the skill's timeout is 55 s.
     """
-    grasp_z = float(desk.grasp_pose(task.object_name)[2])
     top = max(grasp_z, task.region.centre[2] + task.half_extents[2])
     return SkillConfig(
-        workspace=desk.workspace,
+        workspace=workspace,
         settle_tolerance=0.015,
         lift_height=max(0.08, DESK_TOP + CARRY_HEIGHT - top),
         speed=0.2,

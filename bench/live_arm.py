@@ -1,0 +1,65 @@
+"""Real-time factor of the physical FR3 beside a DeskSim day (pam.sim.live_arm), in-process.
+
+Plays Scenario A's day 1 with the arm idle up to T1's window, then carries T1 (the cereal
+from the shelf to the person) with the embedded skill, and prints simulated seconds per wall
+second for each part: the idle arm (physics skipped while nothing moves) and the arm
+carrying (MuJoCo + the OSC at 500 Hz). Target: >= 10x with the arm moving.
+
+    python bench/live_arm.py [--seed S] [--day N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from pam.sim.desk import DeskSim
+from pam.sim.live_arm import LiveArm
+from pam.sim.routine import load_routine
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--day", type=int, default=1)
+    ap.add_argument("--start", type=float, default=9.5, help="s: when to dispatch T1")
+    args = ap.parse_args()
+    routine = load_routine("scenario_a")
+    sim = DeskSim(routine, seed=args.seed, day=args.day)
+    dt = 1.0 / routine.tick_hz
+    sim.step()
+    wall = time.perf_counter()
+    arm = LiveArm(sim)
+    print(f"desk built and settled in {time.perf_counter() - wall:.3f} s")
+
+    wall, t0 = time.perf_counter(), sim.time
+    while sim.time < args.start:
+        sim.step()
+        arm.tick(dt)
+    idle = (sim.time - t0) / (time.perf_counter() - wall)
+    skipped = arm.stats.periods_skipped
+    print(
+        f"idle:     {idle:8.1f}x real time ({skipped} of {skipped + arm.stats.periods_run} periods skipped)"
+    )
+
+    skill = arm.skill("cereal", "next to the person")
+
+    def drive() -> None:
+        if skill.outcome is None:
+            arm.act(skill)
+
+    run0 = arm.stats.periods_run
+    wall, t0 = time.perf_counter(), sim.time
+    while skill.outcome is None and sim.time < args.start + 60:
+        sim.step()
+        arm.tick(dt, drive)
+    moving = (sim.time - t0) / (time.perf_counter() - wall)
+    print(
+        f"carrying: {moving:8.1f}x real time ({sim.time - t0:.1f} s simulated, "
+        f"{arm.stats.periods_run - run0} periods of physics; outcome {skill.outcome})"
+    )
+    print(f"target >= 10x while carrying: {'met' if moving >= 10 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+"""The physical FR3 beside a DeskSim day: one world for the person and the arm."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pam.sim.arm_scene import build_arm_desk, grasp_site
+from pam.sim.desk import DeskSim
+from pam.sim.live_arm import LiveArm
+from pam.sim.routine import Routine
+
+DT = 0.1
+
+
+def _play(sim: DeskSim, arm: LiveArm, until: float, drive=None) -> None:
+    while sim.time < until and not sim.done:
+        sim.step()
+        arm.tick(DT, drive)
+
+
+@pytest.fixture
+def day(routine_a: Routine) -> tuple[DeskSim, LiveArm]:
+    sim = DeskSim(routine_a, seed=0, day=1)
+    sim.step()
+    return sim, LiveArm(sim)
+
+
+def test_objects_follow_the_person_and_the_idle_arm_costs_no_physics(day) -> None:
+    sim, arm = day
+    q0 = arm.controller.state().q
+    _play(sim, arm, 9.0)
+    # The person came in with the bowl and put it down: MuJoCo has it where DeskSim says.
+    assert sim.world.place_of("bowl") == "near_person"
+    assert arm.view.place_of("bowl") == "near_person"
+    assert (
+        np.linalg.norm(arm.desk.body_position("bowl")[:2] - sim.world.position("bowl")[:2]) < 0.01
+    )
+    # Nothing commanded: the arm held still and most periods skipped their physics.
+    assert np.abs(arm.controller.state().q - q0).max() < 1e-3
+    assert arm.stats.periods_skipped > 3 * arm.stats.periods_run
+    held = next(iter(sim.world.person.holding), None)
+    if held is not None:  # an object in the person's hand rides on it
+        assert np.linalg.norm(arm.desk.body_position(held) - sim.world.position(held)) < 1e-6
+
+
+def test_the_arm_carries_t1_and_desksim_records_the_robots_pick_and_place(day) -> None:
+    sim, arm = day
+    _play(sim, arm, 9.5)  # T1 (cereal next to the person) is appropriate from 9.3 s
+    assert sim.world.place_of("cereal") == "storage"
+    skill = arm.skill("cereal", "next to the person")
+
+    def drive() -> None:
+        if skill.outcome is None:
+            arm.act(skill)
+
+    _play(sim, arm, 45.0, drive)
+    picks = [e for e in sim.true_events if e.actor == "robot"]
+    assert [e.kind for e in picks] == ["robot_pick", "robot_place"]
+    record = next(a for a in sim.actions if a.actor == "robot")
+    assert (record.kind, record.objects, record.result) == ("pick_place", ("cereal",), "done")
+    assert record.destination == "near_person"
+    assert record.t_start == pytest.approx(picks[0].t) and record.t_end == pytest.approx(picks[1].t)
+    # The person was waiting for the cereal while the robot held it, then took it.
+    waits = [a for a in sim.actions if a.kind == "wait" and "cereal" in a.objects]
+    assert waits and waits[0].t_end >= record.t_end - 1e-6
+    assert not arm.stats.person_contacts
+
+
+def test_the_grasp_site_model_is_the_built_site(routine_a: Routine) -> None:
+    sim = DeskSim(routine_a, seed=0, day=1)
+    desk = build_arm_desk(sim.world, crumple_wipes=True)
+    for name in desk.present:
+        spec = sim.world.specs[name]
+        if spec.shape == "laptop":
+            continue
+        pos, yaw, frame = grasp_site(spec, crumpled="wipe" in name)
+        body = desk.data.body(name)
+        rot = Rotation.from_quat(np.roll(body.xquat, -1))
+        expect = body.xpos + rot.apply(pos)
+        assert np.allclose(desk.grasp_pose(name)[:3], expect, atol=1e-9), name
+        assert frame.half_extents == desk.grasps[name].half_extents, name
+        site_yaw = (rot * Rotation.from_euler("z", yaw)).as_euler("xyz")[2]
+        got = Rotation.from_quat(np.roll(desk.grasp_pose(name)[3:], -1)).as_euler("xyz")[2]
+        assert np.isclose(np.cos(site_yaw - got), 1.0), name
