@@ -10,7 +10,7 @@ from pathlib import Path
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.service import service_main, serving
 from pam.opengl import HELP as HEADLESS_HELP
-from pam_robot_sim_service.config import RobotSimConfig, parse_rate, parse_size
+from pam_robot_sim_service.config import ARMS, RobotSimConfig, parse_rate, parse_size
 
 
 def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
@@ -33,6 +33,7 @@ def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
         perception=args.perception,
         captions=args.captions,
         caption_only=args.caption_only,
+        arm=args.arm,
     )
 
 
@@ -53,7 +54,8 @@ def register(services: argparse._SubParsersAction) -> None:
             "Play DeskSim days of ROUTINE at RATE times real time and publish them on the "
             "Zenoh bus: scene events, scene state and arm state per tick, left_back/right_back "
             "renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
-            "Answers pick-and-place requests on pam/<robot>/sim/pick_place. Declares the "
+            "Answers pick-and-place requests on pam/<robot>/sim/pick_place (--arm scripted) or "
+            "simulates the FR3 commanded on pam/<robot>/arm/command (--arm physical). Declares the "
             "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM. "
             + HEADLESS_HELP
         ),
@@ -97,6 +99,13 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--jpeg-quality", type=int, default=85, metavar="Q", help="1..100")
     p.add_argument("--max-steps", type=int, metavar="N", help="stop after N ticks in all")
     p.add_argument("--out", metavar="DIR", help="write each day's ground truth folder here")
+    p.add_argument(
+        "--arm",
+        choices=ARMS,
+        default="scripted",
+        help="scripted: DeskSim's arm, asked on sim/pick_place (default, fast); physical: the "
+        "FR3 in MuJoCo with the OSC, commanded on arm/command, its RobotState on arm/state",
+    )
     p.add_argument("--hold", action="store_true", help="after the last day, stay up until SIGTERM")
     add_zenoh_arguments(p)
     p.set_defaults(

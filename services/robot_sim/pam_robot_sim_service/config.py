@@ -8,6 +8,8 @@ from pathlib import Path
 
 from pam.bus.session import ZenohConfig
 
+ARMS = ("scripted", "physical")
+
 
 def parse_rate(text: str) -> float:
     """'4' -> 4.0 simulated seconds per wall second; '0' or 'max' -> 0.0 (as fast as possible)."""
@@ -67,6 +69,9 @@ class RobotSimConfig:
     # events carry their structured fields (False: text only, as a plain captioner).
     captions: str = "default"
     caption_only: bool = False
+    # 'scripted': the DeskSim arm, asked on sim/pick_place (fast). 'physical': the FR3 in
+    # MuJoCo with the OSC beside the day, commanded on arm/command (ArmCommand, 20 Hz).
+    arm: str = "scripted"
 
     def __post_init__(self) -> None:
         if self.day < 1:
@@ -93,5 +98,7 @@ class RobotSimConfig:
             raise ValueError(
                 f"perception must be one of {sorted(PERCEPTION_PRESETS)}, got {self.perception!r}"
             )
+        if self.arm not in ARMS:
+            raise ValueError(f"arm must be one of {', '.join(ARMS)}, got {self.arm!r}")
         if not self.robot or "/" in self.robot or "*" in self.robot:
             raise ValueError(f"robot must be a plain name (no '/' or '*'), got {self.robot!r}")

@@ -35,6 +35,7 @@ from pam.sim.perception import PERCEPTION_PRESETS, Perception
 from pam.sim.routine import Routine, load_routine
 from pam.v1 import common_pb2, decision_pb2
 from pam_robot_sim_service import wire
+from pam_robot_sim_service.arm import BusArm, state_pb
 from pam_robot_sim_service.config import RobotSimConfig
 
 if TYPE_CHECKING:
@@ -61,6 +62,7 @@ class RobotSimService:
         self.steps = 0
         self._requests: queue.SimpleQueue[zenoh.Query] = queue.SimpleQueue()
         self._sim: DeskSim | None = None
+        self._arm: BusArm | None = None  # the physical arm (--arm physical)
 
     # -- the run loop -----------------------------------------------------------------
 
@@ -77,6 +79,8 @@ class RobotSimService:
                 encoding=keys.encoding_of(keys.SCENE_EVENTS.message),
                 congestion_control=zenoh.CongestionControl.BLOCK,  # events are never dropped
             )
+            if cfg.arm == "physical":
+                self._arm = BusArm(session, cfg.robot)
             # Declared last: a peer that sees the token also sees the queryables.
             token = declare_health(session, cfg.robot, "robot_sim")
             print(
@@ -98,6 +102,8 @@ class RobotSimService:
                 qable.undeclare()
                 history.undeclare()
                 self._pub_events.undeclare()
+                if self._arm is not None:
+                    self._arm.close()
                 token.undeclare()
         return 0
 
@@ -115,7 +121,10 @@ class RobotSimService:
             scene = DeskScene(routine.objects, *cfg.render)
         dt = 1.0 / routine.tick_hz
         state_every = max(1, round(routine.tick_hz / STATE_HZ))
+        if self._arm is not None:
+            self._arm.start_day(sim)  # builds and settles the desk before the clock starts
         wall0 = time.monotonic()
+        pace = (lambda t_s: wall0 + t_s / cfg.rate) if cfg.rate > 0 else None
         next_clock = wall0
         next_frame = 0
         ticks = 0
@@ -125,12 +134,10 @@ class RobotSimService:
                 for event in sim.step():
                     msg = perception_wire.event_to_pb(event, day)
                     self._pub_events.put(msg.SerializeToString())
-                if ticks % state_every == 0 and sim.last_seen is not None:
-                    publish(
-                        self.session,
-                        keys.SCENE_STATE.key(cfg.robot),
-                        perception_wire.state_to_pb(sim.last_seen, day),
-                    )
+                if self._arm is not None:  # scene and arm state at every control period
+                    self._arm.tick(dt, pace, lambda: self._publish_scene(sim))
+                elif ticks % state_every == 0 and sim.last_seen is not None:
+                    self._publish_scene(sim)
                     publish(
                         self.session,
                         keys.ARM_STATE.key(cfg.robot),
@@ -150,6 +157,8 @@ class RobotSimService:
         finally:
             if scene is not None:
                 scene.close()
+            if self._arm is not None:
+                self._arm.end_day()
         result = sim.result()
         recording = self._write_day(sim, result) if cfg.out is not None else None
         end = wire.sim_time(day, result.end_time)
@@ -161,6 +170,10 @@ class RobotSimService:
         )
         print(f"robot_sim day {day} ended at t={result.end_time:.1f}s ({ticks} ticks)", flush=True)
         self._sim = None
+
+    def _publish_scene(self, sim: DeskSim) -> None:
+        """The tracker's latest report (with the physical poses when the arm is physical)."""
+        publish(self.session, keys.SCENE_STATE.key(self.config.robot), state_pb(sim, self._arm))
 
     def _clock(self, day: int, t: float, wall0: float, now: float, *, running: bool) -> None:
         rate = self.config.rate or (t / (now - wall0) if now > wall0 else 1.0)
@@ -224,6 +237,9 @@ class RobotSimService:
         if sim is None:
             return {"accepted": False, "reason": "no day is running", "day": 0, "t_s": 0.0}
         stamp = {"day": sim.day, "t_s": round(sim.time, 3)}
+        if self._arm is not None:
+            why = "robot_sim runs the physical arm (--arm physical): command it on arm/command"
+            return {"accepted": False, "reason": why, **stamp}
         try:
             request = json.loads(body or b"{}")
             if not isinstance(request, dict):

@@ -1,0 +1,254 @@
+"""``BusArm``: robot_sim's physical FR3 on the bus (``--arm physical``).
+
+The arm is a :class:`pam.sim.live_arm.LiveArm` beside the running day. Its driver side is
+what a real arm's bridge does:
+
+* ``pam/<robot>/arm/command`` (ArmCommand) and ``pam/<robot>/arm/estop`` (EStop) are queued
+  by the Zenoh callbacks and applied by the simulation thread between physics steps: at
+  every control period, and at once while the loop waits for the wall clock (the waits
+  wake on a new message), so a command is applied within a millisecond of its arrival;
+* ``pam/<robot>/arm/state`` (RobotState: q, dq, tau, TCP pose, gripper width, e-stop,
+  fault, time) is published at every control period (20 Hz of simulated time), when the
+  wall clock reaches that period's end, just after the scene state of the same instant;
+* while commands stream, each period waits (up to :data:`REPLY_WAIT_S` of wall time) for
+  the command answering its RobotState, as a simulator's synchronous mode does: the arm
+  tracks the executor's targets one period after each state at any ``--rate``, also when
+  the simulation runs faster than real time.
+
+Safety, as Franka's arm keeps it. A **watchdog**: once commands stream, no accepted
+ArmCommand for :data:`WATCHDOG_S` of simulated time holds the arm where it is and says so
+in ``fault`` until the next accepted command (the communication reflex). The **e-stop**
+from any publisher brakes the arm at the next physics step; releasing it also recovers a
+latched reflex (the arm then holds its pose). An ArmCommand with no target (and the next ``seq``) ends a stream: the arm holds its last target
+and the watchdog disarms (the executor sends one when an episode ends). **Bad input** (a
+NaN, a target outside the workspace box, a wrong joint count, a stale or repeated ``seq``)
+is refused: the
+reason is in ``fault``, the arm holds where it is, nothing moves. Reflexes (joint position,
+velocity, torque, the workspace box) latch in the controller and show in ``fault`` too.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+import zenoh
+from google.protobuf.message import Message
+
+from pam.bus import keys
+from pam.bus.session import publish, subscribe
+from pam.perception import wire as perception_wire
+from pam.robot.controller import CommandResult
+from pam.robot.wire import apply_command, state_to_proto
+from pam.sim.desk import DeskSim
+from pam.sim.live_arm import LiveArm
+from pam.v1 import common_pb2, perception_pb2, robot_pb2
+
+WATCHDOG_S = 0.2  # s of simulated time without an accepted ArmCommand while streaming
+# s of wall time a period waits for the command answering its RobotState while commands
+# stream (the executor's reply; a slower one counts towards the watchdog in simulated time).
+REPLY_WAIT_S = 0.5
+APPLIED_LOG = 10_000  # (seq, wall time applied) kept for the benchmark
+
+# (sim time s) -> the wall time (time.monotonic) the loop may reach it, or None: no pacing.
+Pace = Callable[[float], float] | None
+
+
+class BusArm:
+    """The physical arm of one robot_sim process, commanded over ``session``."""
+
+    def __init__(self, session: zenoh.Session, robot: str) -> None:
+        self.session, self.robot = session, robot
+        self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
+        self._wake = threading.Event()
+        self._subs = [
+            subscribe(session, keys.ARM_COMMAND.key(robot), robot_pb2.ArmCommand, self._put),
+            subscribe(session, keys.ARM_ESTOP.key(robot), robot_pb2.EStop, self._put),
+        ]
+        self._state_key = keys.ARM_STATE.key(robot)
+        self.live: LiveArm | None = None
+        self.day = 0
+        self.applied: collections.deque[tuple[int, float]] = collections.deque(maxlen=APPLIED_LOG)
+        self._reset_stream()
+
+    def _put(self, msg: Message) -> None:  # a Zenoh thread: queue only
+        self._inbox.put(msg)
+        self._wake.set()
+
+    def _reset_stream(self) -> None:
+        self._last_seq = 0
+        self._last_cmd_t: float | None = None  # sim time of the last accepted command
+        self._flag = ""  # the watchdog's or the last refusal's note, shown in `fault`
+        self._estop_reason = ""
+
+    # --- the day ------------------------------------------------------------------------
+    def start_day(self, sim: DeskSim) -> None:
+        """Build the arm's desk for the day ``sim`` plays (at its first tick)."""
+        self.live, self.day = LiveArm(sim), sim.day
+        engaged = self._estop_reason
+        self._reset_stream()
+        if engaged:  # an e-stop outlives the day
+            self.live.controller.estop(True)
+            self._estop_reason = engaged
+
+    def end_day(self) -> None:
+        self.live = None
+
+    def tick(self, dt: float, pace: Pace, scene: Callable[[], None]) -> None:
+        """Advance the arm ``dt`` s after a DeskSim step, one control period at a time;
+        ``scene`` publishes the scene state of each period's end, just before its
+        RobotState (an executor then sees the object and the hand of the same instant)."""
+        assert self.live is not None
+        self.live.tick(dt, lambda: self._period(pace, scene))
+
+    def dress(self, msg: perception_pb2.SceneState) -> perception_pb2.SceneState:
+        """Put the physical poses (centre, orientation) of the objects in the scene into
+        the tracker's report: where a pose estimator would see them."""
+        if self.live is None:
+            return msg
+        poses = self.live.object_poses()
+        for o in msg.objects:
+            pose = poses.get(o.name)
+            if pose is not None:
+                x, y, z, qw, qx, qy, qz = (float(v) for v in pose)
+                o.pose.CopyFrom(
+                    common_pb2.Pose(
+                        position=common_pb2.Vec3(x=x, y=y, z=z),
+                        orientation=common_pb2.Quat(w=qw, x=qx, y=qy, z=qz),
+                    )
+                )
+        return msg
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.undeclare()
+
+    # --- one control period ------------------------------------------------------------
+    def _period(self, pace: Pace, scene: Callable[[], None]) -> None:
+        """End of a control period: apply what arrived (waiting for the wall clock, if
+        paced, applying what arrives meanwhile), run the watchdog, publish the scene and
+        the arm state; while commands stream, wait up to :data:`REPLY_WAIT_S` (wall) for
+        the command that answers this state, so the next period runs with it."""
+        assert self.live is not None
+        self._drain()
+        if pace is not None:
+            deadline = pace(self.live.time)
+            while (left := deadline - time.monotonic()) > 0:
+                self._wake.wait(left)
+                self._wake.clear()
+                self._drain()
+        self._watchdog()
+        scene()
+        seq = self._last_seq
+        publish(self.session, self._state_key, self.state())
+        if self._last_cmd_t is None:
+            return
+        until = time.monotonic() + REPLY_WAIT_S
+        while self._last_seq == seq and self._last_cmd_t is not None:
+            left = until - time.monotonic()
+            if left <= 0 or not self._wake.wait(left):
+                return
+            self._wake.clear()
+            self._drain()
+
+    def state(self) -> robot_pb2.RobotState:
+        """The arm's RobotState now; ``fault`` says the most serious thing that is wrong."""
+        assert self.live is not None
+        c = self.live.controller
+        s = c.state()
+        estop = f"e-stop engaged{f': {self._estop_reason}' if self._estop_reason else ''}"
+        fault = (c.fault or (estop if c.engaged else "")) or self._flag or s.fault
+        return state_to_proto(replace(s, fault=fault), self.day)
+
+    def _drain(self) -> None:
+        while not self._inbox.empty():  # this thread is the only consumer
+            msg = self._inbox.get_nowait()
+            if self.live is None:
+                continue  # between days: nothing to move
+            if isinstance(msg, robot_pb2.EStop):
+                self._estop(msg)
+            else:
+                self._command(msg)
+
+    def _estop(self, msg: robot_pb2.EStop) -> None:
+        c = self.live.controller
+        c.estop(msg.engaged)
+        if msg.engaged:
+            self._estop_reason = msg.reason
+        else:
+            self._estop_reason = ""
+            if c.fault:
+                c.reset_fault()  # release and recover, as after Franka's e-stop
+            self._flag = ""
+        self._last_cmd_t = None  # the stream starts again after an e-stop
+        self.live.mark_active()
+
+    def _command(self, msg: robot_pb2.ArmCommand) -> None:
+        live = self.live
+        streaming = self._last_cmd_t is not None
+        if msg.WhichOneof("target") is None and msg.seq > self._last_seq:
+            self._last_seq, self._last_cmd_t = msg.seq, None  # the stream ends: hold
+            return
+        if streaming and msg.seq <= self._last_seq:
+            why = "repeated" if msg.seq == self._last_seq else "stale"
+            return self._refuse(f"{why} ArmCommand seq {msg.seq} (last {self._last_seq})")
+        if (why := _malformed(msg)) is not None:
+            return self._refuse(why)
+        result: CommandResult = apply_command(live.controller, msg)
+        if not result.accepted:
+            return self._refuse(result.reason)
+        self._last_seq, self._last_cmd_t, self._flag = msg.seq, live.time, ""
+        self.applied.append((msg.seq, time.monotonic()))
+        live.mark_active()
+
+    def _refuse(self, reason: str) -> None:
+        """Refused: say why, and hold where the arm is (unless braking already)."""
+        self._flag = f"refused: {reason}"
+        c = self.live.controller
+        if not (c.engaged or c.fault):
+            s = c.state()
+            c.set_target(s.ee_pose, s.gripper_width)
+
+    def _watchdog(self) -> None:
+        if self._last_cmd_t is None or self.live.time - self._last_cmd_t <= WATCHDOG_S + 1e-9:
+            return
+        gap = self.live.time - self._last_cmd_t
+        self._last_cmd_t = None
+        c = self.live.controller
+        if not (c.engaged or c.fault):
+            s = c.state()
+            c.set_target(s.ee_pose, s.gripper_width)
+        self._flag = f"watchdog: no ArmCommand for {gap:.2f} s; holding (communication reflex)"
+
+
+def _malformed(msg: robot_pb2.ArmCommand) -> str | None:
+    """What is wrong with a command before the controller sees it, or None."""
+    which = msg.WhichOneof("target")
+    if which is None:
+        return "ArmCommand has no target"
+    if not math.isfinite(msg.gripper_width):
+        return "gripper width is not finite"
+    if which == "joints" and len(msg.joints.q) != 7:
+        return f"joint target needs 7 joints, got {len(msg.joints.q)}"
+    values = (
+        list(msg.joints.q)
+        if which == "joints"
+        else [getattr(msg.ee_target.position, a) for a in "xyz"]
+        + [getattr(msg.ee_target.orientation, a) for a in "wxyz"]
+    )
+    if not np.all(np.isfinite(values)):
+        return "target is not finite"
+    return None
+
+
+def state_pb(sim: DeskSim, arm: BusArm | None) -> perception_pb2.SceneState:
+    """The tracker's latest report for the bus, with the physical poses when the arm is."""
+    assert sim.last_seen is not None
+    msg = perception_wire.state_to_pb(sim.last_seen, sim.day)
+    return arm.dress(msg) if arm is not None else msg
