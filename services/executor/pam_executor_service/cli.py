@@ -9,7 +9,7 @@ from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, zenoh_config_from_args
 from pam.cli.service import service_main, serving
-from pam_executor_service.config import DEFAULT_ADDR, POLICIES, ExecutorServiceConfig
+from pam_executor_service.config import ARMS, DEFAULT_ADDR, POLICIES, ExecutorServiceConfig
 
 
 def config_from_args(args: argparse.Namespace) -> ExecutorServiceConfig:
@@ -27,6 +27,7 @@ def config_from_args(args: argparse.Namespace) -> ExecutorServiceConfig:
         world=args.world,
         robot=args.robot,
         zenoh=zenoh_config_from_args(args),
+        arm=args.arm,
     )
 
 
@@ -52,7 +53,8 @@ def register(services: argparse._SubParsersAction) -> None:
         epilog="examples:\n"
         f"  pam serve executor --addr {DEFAULT_ADDR}\n"
         "  pam serve executor --policy lerobot --checkpoint outputs/pretrained_model\n"
-        "  pam serve executor --world robot_sim --zenoh-connect tcp/127.0.0.1:7447",
+        "  pam serve executor --world robot_sim --zenoh-connect tcp/127.0.0.1:7447\n"
+        "  pam serve executor --world robot_sim --arm bus --zenoh-connect tcp/127.0.0.1:7447",
     )
     p.add_argument("--addr", default=DEFAULT_ADDR, metavar="HOST:PORT", help="where to listen")
     p.add_argument(
@@ -60,6 +62,14 @@ def register(services: argparse._SubParsersAction) -> None:
         default="tabletop",
         choices=("tabletop", "robot_sim"),
         help="tabletop: the standalone FR3 scene in this process; robot_sim: the simulated desk over Zenoh",
+    )
+    p.add_argument(
+        "--arm",
+        default="scripted",
+        choices=ARMS,
+        help="with --world robot_sim: scripted = robot_sim's scripted arm does the task "
+        "(sim/pick_place); bus = the skill drives robot_sim's physical FR3 (robot_sim --arm "
+        "physical) with ArmCommand at 20 Hz, reading RobotState and the scene state",
     )
     p.add_argument("--scenario", default="scenario_a", help="catalogue and tabletop objects")
     p.add_argument("--policy", default="skill", choices=POLICIES, help="which policy")

@@ -13,6 +13,7 @@ DEFAULT_ADDR = "127.0.0.1:50061"
 SCENARIOS = ("scenario_a", "scenario_b")  # the shipped catalogues with a standalone tabletop
 POLICIES = ("skill", "lerobot")
 WORLDS = ("tabletop", "robot_sim")
+ARMS = ("scripted", "bus")
 
 
 def _one_of(name: str, value: str, known: tuple[str, ...]) -> None:
@@ -54,15 +55,24 @@ class ExecutorServiceConfig:
     # The robot name in Zenoh keys, and how to join the bus (world 'robot_sim').
     robot: str = "desk"
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
+    # World 'robot_sim' only. 'scripted': robot_sim's scripted arm does the task (asked on
+    # sim/pick_place). 'bus': the skill drives robot_sim's physical FR3 (robot_sim
+    # --arm physical) over the bus alone: RobotState in, ArmCommand out at 20 Hz.
+    arm: str = "scripted"
 
     def __post_init__(self) -> None:
         split_addr(self.addr, DEFAULT_ADDR)
         _one_of("scenario", self.scenario, SCENARIOS)
         _one_of("policy", self.policy, POLICIES)
         _one_of("world", self.world, WORLDS)
+        _one_of("arm", self.arm, ARMS)
+        if self.arm == "bus" and self.world != "robot_sim":
+            raise ValueError("arm 'bus' drives robot_sim's arm: it needs world 'robot_sim'")
         if self.world == "robot_sim" and self.policy != "skill":
             raise ValueError(
-                "world 'robot_sim' uses the simulator's own arm: policy must be 'skill'"
+                "world 'robot_sim' runs the skill (the scripted arm, or the physical one over "
+                "the bus: a LeRobot policy there needs camera views on the bus, not yet): "
+                "policy must be 'skill'"
             )
         if self.policy == "lerobot":
             if self.checkpoint is None:

@@ -75,13 +75,20 @@ class ExecutorServer(GrpcServer):
 
         self._zenoh = open_session(config.zenoh)
         session = self._zenoh.__enter__()
-        world = RobotSimWorld(session, config.robot)
-        runtime = RobotSimRuntime(session, config.robot, world)
+        if config.arm == "bus":
+            from pam.executor.bus_arm import BusArmRuntime, BusDeskWorld
+            from pam.sim.routine import load_routine
+
+            world = BusDeskWorld(session, config.robot, load_routine(config.scenario))
+            runtime, factory = BusArmRuntime(session, config.robot, world), world.skill_factory
+        else:
+            world = RobotSimWorld(session, config.robot)
+            runtime, factory = RobotSimRuntime(session, config.robot, world), sim_policy_factory
         return Executor(
             builtin_catalog(config.scenario),
             world,
             runtime,
-            sim_policy_factory,
+            factory,
             ExecutorConfig(max_task_time=config.max_task_time),
         )
 
@@ -98,7 +105,10 @@ class ExecutorServer(GrpcServer):
 
 def run(config: ExecutorServiceConfig, out: TextIO = sys.stdout) -> int:
     """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
-    world = "robot_sim over Zenoh" if config.world == "robot_sim" else "standalone tabletop"
+    world = {
+        "robot_sim": f"robot_sim over Zenoh, {config.arm} arm",
+        "tabletop": "standalone tabletop",
+    }[config.world]
     return run_until_stopped(
         "executor",
         lambda: ExecutorServer(config),

@@ -1,0 +1,238 @@
+"""The executor driving an arm over the bus only: RobotState in, ArmCommand out (``--arm bus``).
+
+``BusDeskWorld`` is the executor's ``World`` from robot_sim's scene state (places and
+person contacts as :class:`pam.executor.robot_sim.RobotSimWorld` reads them, plus each
+object's pose as a pose estimator reports it) and the robot's own knowledge of its desk:
+the object models of the routine (the grasp site and the box the fingers close on,
+:func:`pam.sim.arm_scene.grasp_site`) and the places of the desk layout (the free spot of
+a destination, :func:`pam.sim.arm_world.free_region`), as a real deployment configures them.
+
+``BusArmRuntime`` is its ``ArmRuntime``: one control period per RobotState (20 Hz of the
+simulator's time): it builds the policy's observation from that state and the latest
+scene state, runs the policy once and publishes the ArmCommand (increasing ``seq``). The
+episode ends with the policy's outcome (a success once the world also sees the object at
+its destination), or with the arm's fault as the reason (the e-stop, the watchdog, a
+refused command, a reflex), or when no RobotState comes for ``state_timeout_s``.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import zenoh
+from scipy.spatial.transform import Rotation
+
+from pam.bus import keys
+from pam.bus.session import subscribe
+from pam.executor.robot_sim import RobotSimWorld
+from pam.executor.world import DESTINATION_PLACE
+from pam.memory.action import parse_action
+from pam.robot.policy import Observation, Outcome, Policy, observation
+from pam.robot.pose import Pose
+from pam.robot.skill import PickPlaceSkill, PickPlaceTask, PlaceRegion
+from pam.robot.wire import pose_from_proto, pose_to_proto
+from pam.sim.arm_scene import grasp_site, workspace
+from pam.sim.arm_world import free_region
+from pam.sim.layout import DeskLayout
+from pam.sim.routine import Routine
+from pam.sim.trials import skill_config_at
+from pam.v1 import robot_pb2
+
+CONTROL_DT = 0.05  # s, the 20 Hz control period of the arm
+CONFIRM_S = 3.0  # s of simulated time a finished policy waits for the world to agree
+
+
+class BusDeskWorld(RobotSimWorld):
+    """The desk as robot_sim's scene state reports it, with the routine's object models."""
+
+    def __init__(self, session: zenoh.Session, robot: str, routine: Routine) -> None:
+        super().__init__(session, robot)
+        self.layout = DeskLayout(routine.objects)
+        self.specs = {o.name: o for o in routine.objects}
+
+    def centre_pose(self, name: str) -> np.ndarray:
+        """The object's reported centre pose (x, y, z, qw, qx, qy, qz; world)."""
+        with self._lock:
+            o = self._objects[name]
+        pose = pose_from_proto(o.pose)
+        quat = pose.quat if np.linalg.norm(pose.quat) > 0.5 else np.array([1.0, 0, 0, 0])
+        return np.concatenate([pose.position, quat])
+
+    def pose_of(self, name: str) -> np.ndarray:
+        """The grasp frame: the model's site placed by the reported centre pose."""
+        centre = self.centre_pose(name)
+        pos, yaw, _ = grasp_site(self.specs[name], "wipe" in name)
+        rot = Rotation.from_quat(np.roll(centre[3:], -1))
+        site = rot * Rotation.from_euler("z", yaw)
+        quat = np.roll(site.as_quat(), 1)
+        return np.concatenate([centre[:3] + rot.apply(pos), quat * np.sign(quat[0] or 1.0)])
+
+    def poses(self) -> dict[str, np.ndarray]:
+        with self._lock:
+            names = [n for n, o in self._objects.items() if o.HasField("pose")]
+        return {n: self.pose_of(n) for n in names if n in self.specs}
+
+    def half_extents(self, name: str) -> tuple[float, float, float]:
+        return grasp_site(self.specs[name], "wipe" in name)[2].half_extents
+
+    def destination(self, location: str, name: str) -> PlaceRegion | None:
+        if name not in self.specs:
+            return None
+        centres = {n: self.centre_pose(n)[:3] for n in self.poses()}
+        if name not in centres:
+            return None
+        offset = self.pose_of(name)[:2] - centres[name][:2]
+        lift = grasp_site(self.specs[name], "wipe" in name)[2].lift
+        return free_region(
+            self.layout, location, name, centres, (float(offset[0]), float(offset[1])), lift
+        )
+
+    def skill_factory(self, task: PickPlaceTask) -> PickPlaceSkill:
+        """The embedded skill with the desk's parameters (those of ``pam sim trials``)."""
+        grasp_z = float(self.pose_of(task.object_name)[2])
+        return PickPlaceSkill(task, skill_config_at(workspace(), grasp_z, task))
+
+
+class BusArmRuntime:
+    """Implements ``pam.executor.runtime.ArmRuntime`` over ``arm/state`` and ``arm/command``."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        robot: str,
+        world: BusDeskWorld,
+        *,
+        state_timeout_s: float = 5.0,
+    ) -> None:
+        self.session, self.world = session, world
+        self.state_timeout_s = state_timeout_s
+        self._cond = threading.Condition()
+        self._state: robot_pb2.RobotState | None = None
+        self._count = 0
+        self._used = 0
+        self._seq = 0  # robot_sim takes any seq once a stream has lapsed (a restart)
+        self._pub = session.declare_publisher(
+            keys.ARM_COMMAND.key(robot), encoding=keys.encoding_of(robot_pb2.ArmCommand)
+        )
+        self._sub = subscribe(
+            session, keys.ARM_STATE.key(robot), robot_pb2.RobotState, self._on_state
+        )
+        self._first_command: float | None = None
+        self._done_at: float | None = None
+
+    def _on_state(self, msg: robot_pb2.RobotState) -> None:
+        with self._cond:
+            self._state = msg
+            self._count += 1
+            self._cond.notify_all()
+
+    def wait(self, timeout: float) -> bool:
+        """Block until a RobotState arrived; False on timeout."""
+        with self._cond:
+            return self._cond.wait_for(lambda: self._state is not None, timeout)
+
+    @property
+    def time(self) -> float:
+        with self._cond:
+            return self._state.time.t_s if self._state is not None else 0.0
+
+    # --- ArmRuntime ---------------------------------------------------------------------
+    def start(self, policy: Policy) -> None:
+        policy.reset()
+        self._first_command, self._done_at = None, None
+        with self._cond:
+            self._used = self._count
+
+    def tick(self, policy: Policy, task: str) -> Outcome | None:
+        state = self._next_state()
+        if state is None:
+            return Outcome(False, f"no RobotState for {self.state_timeout_s:g} s", 0.0)
+        t = state.time.t_s
+        if (why := self._fault(state)) is not None:
+            return Outcome(False, why, 0.0)
+        obs = self._observe(state, task)
+        action = policy.act(obs)
+        if policy.outcome is None:
+            self._command(action.ee_pose, action.gripper_width, t)
+            return None
+        outcome = self._confirmed(policy, policy.outcome, t)
+        if outcome is not None:
+            self._end_stream(t)
+        return outcome
+
+    def hold(self) -> None:
+        """Hold the arm where it is and end the command stream."""
+        with self._cond:
+            state = self._state
+        if state is not None:
+            t = state.time.t_s
+            self._command(pose_from_proto(state.ee_pose), state.gripper_width, t)
+            self._end_stream(t)
+
+    def close(self) -> None:
+        self._sub.undeclare()
+        self._pub.undeclare()
+
+    # --- internals ----------------------------------------------------------------------
+    def _next_state(self) -> robot_pb2.RobotState | None:
+        with self._cond:
+            fresh = self._cond.wait_for(lambda: self._count > self._used, self.state_timeout_s)
+            if not fresh:
+                return None
+            self._used = self._count
+            return self._state
+
+    def _fault(self, state: robot_pb2.RobotState) -> str | None:
+        """The arm's fault that ends the episode: always the e-stop; any other once this
+        episode's commands have been answered (a note left by the last episode, such as the
+        watchdog's after its stream ended, clears with this episode's first command)."""
+        if state.estop:
+            return state.fault or "e-stop engaged"
+        answered = (
+            self._first_command is not None
+            and state.time.t_s >= self._first_command + 2 * CONTROL_DT - 1e-9
+        )
+        return state.fault if state.fault and answered else None
+
+    def _observe(self, state: robot_pb2.RobotState, task: str) -> Observation:
+        return observation(
+            state.time.t_s,
+            np.array(state.q),
+            np.array(state.dq),
+            pose_from_proto(state.ee_pose),
+            state.gripper_width,
+            self.world.poses(),
+            task,
+        )
+
+    def _confirmed(self, policy: Policy, outcome: Outcome, t: float) -> Outcome | None:
+        """A success stands once the world reports the object at its destination (the
+        tracker settles places over a second); the arm holds meanwhile."""
+        spec = getattr(policy, "task", None)
+        if not outcome.success or spec is None:
+            return outcome
+        goal = DESTINATION_PLACE.get(parse_action(spec.text).location, "")
+        if self.world.place_of(spec.object_name) == goal:
+            return outcome
+        self._done_at = t if self._done_at is None else self._done_at
+        if t - self._done_at >= CONFIRM_S:
+            return outcome  # the executor's judge names where the object is
+        with self._cond:
+            state = self._state
+        self._command(pose_from_proto(state.ee_pose), state.gripper_width, t)
+        return None
+
+    def _command(self, pose: Pose, width: float, t: float) -> None:
+        self._send(robot_pb2.ArmCommand(ee_target=pose_to_proto(pose), gripper_width=width), t)
+        if self._first_command is None:
+            self._first_command = t
+
+    def _end_stream(self, t: float) -> None:
+        """An ArmCommand without a target: the episode's stream ends, the arm holds."""
+        self._send(robot_pb2.ArmCommand(), t)
+
+    def _send(self, msg: robot_pb2.ArmCommand, t: float) -> None:
+        self._seq += 1
+        msg.seq, msg.time.t_s = self._seq, t
+        self._pub.put(msg.SerializeToString())
