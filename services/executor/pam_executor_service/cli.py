@@ -47,7 +47,9 @@ def register(services: argparse._SubParsersAction) -> None:
             "Serve pam.v1.ExecutorService (with grpc.health.v1 health checking and server "
             "reflection) on ADDR. Tasks of the scenario's catalogue run on the simulated FR3 "
             "at a standalone tabletop (physics in this process), with the embedded skill "
-            "controller or a LeRobot checkpoint. Prints 'executor service listening on "
+            "controller or a LeRobot checkpoint, or on robot_sim's desk over Zenoh (--world "
+            "robot_sim): its scripted arm, or with --arm bus its physical FR3, driven by "
+            "ArmCommand at 20 Hz from RobotState and the scene state. Prints 'executor service listening on "
             "HOST:PORT' once it accepts calls."
         ),
         epilog="examples:\n"

@@ -2,9 +2,9 @@
 
 ``ExecutorServer`` builds and owns everything (usable in-process by tests); ``run`` is the
 foreground loop of ``pam serve executor``: start, print the bound address, stop gracefully
-on SIGTERM or SIGINT. For now the executor drives the standalone tabletop
-(``pam.executor.tabletop``) with in-process physics; driving ``robot_sim`` over Zenoh comes
-with the services issue.
+on SIGTERM or SIGINT. The executor drives the standalone tabletop
+(``pam.executor.tabletop``) with in-process physics, or ``robot_sim`` over Zenoh: its
+scripted arm (``pam.executor.robot_sim``) or its physical FR3 (``pam.executor.bus_arm``).
 """
 
 from __future__ import annotations

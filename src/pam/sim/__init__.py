@@ -15,6 +15,7 @@ Modules, by what they hold:
   poses the arm after the scripted gripper in rendered days.
 * ``arm_scene``, ``arm_world``, ``trials``, ``sequences`` - the FR3 at the desk with physics:
   seeded trials per task and seeded sequences of tasks (``pam sim trials``).
+* ``live_arm`` - the physical FR3 beside a running DeskSim day (robot_sim ``--arm physical``).
 * ``generate`` - writing day folders (``pam.day``) for N days; the Table-2 report.
 * ``contact_sheet`` - a PNG overview of a day.
 
