@@ -202,7 +202,7 @@ class ArmController:
                 tau = None
             else:
                 ramp = self.config.gripper_speed * self.model.opt.timestep
-                self._width_cmd += float(np.clip(self._width_goal - self._width_cmd, -ramp, ramp))
+                self._width_cmd += min(max(self._width_goal - self._width_cmd, -ramp), ramp)
         if tau is None:  # brake: hold the joints where the e-stop or the fault found them
             kp = self.config.brake_stiffness
             tau = joint_torque(terms, self._hold, q, dq, kp, self._max_dq)
@@ -255,7 +255,8 @@ class ArmController:
         return self.data.qpos[self._qadr].copy()
 
     def _finger(self) -> float:
-        return float(self.data.qpos[self._finger_qadr].mean())
+        a, b = self.data.qpos[self._finger_qadr]  # the mean, without numpy's overhead
+        return float(a + b) / 2.0
 
     def _tcp_pose(self) -> Pose:
         return Pose.from_se3(self.dynamics.tcp_pose(self._q(), self._finger()))
@@ -294,7 +295,8 @@ class ArmController:
         self._refusal = ""
 
     def _progress(self) -> float:
-        return float(np.clip((self.data.time - self._t_set) / self.config.control_period, 0, 1))
+        s = (self.data.time - self._t_set) / self.config.control_period
+        return float(min(max(s, 0.0), 1.0))
 
     def _current_goal(self) -> tuple[np.ndarray, np.ndarray] | np.ndarray:
         """The interpolated goal: (position, rotation matrix), or joint positions."""

@@ -78,6 +78,10 @@ class JointLimits:
 
     def position_fault(self, q: np.ndarray, dq: np.ndarray) -> str | None:
         """A joint within ``margin`` of a position limit and still moving towards it."""
+        low = (q < self.q_lower + self.margin) & (dq < 0.0)
+        high = (q > self.q_upper - self.margin) & (dq > 0.0)
+        if not (low.any() or high.any()):  # the common case, checked at every physics step
+            return None
         for i in range(desc.ARM_DOF):
             if q[i] < self.q_lower[i] + self.margin and dq[i] < 0.0:
                 return (
