@@ -29,6 +29,8 @@ from pam.cli.main import main as pam_main
         ({"checkpoint": Path(".")}, "goes with policy 'lerobot'"),
         ({"max_task_time": 0}, "max_task_time must be in (0, 3600] s, got 0"),
         ({"max_workers": 0}, "max_workers must be between 1 and 1024, got 0"),
+        ({"arm": "buss"}, "did you mean 'bus'?"),
+        ({"arm": "bus"}, "arm 'bus' drives robot_sim's arm: it needs world 'robot_sim'"),
     ],
 )
 def test_bad_settings_are_refused_with_the_value(kwargs, message):

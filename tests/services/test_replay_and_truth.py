@@ -76,6 +76,8 @@ def test_robot_sim_config_names_the_bad_value() -> None:
         RobotSimConfig(rate=-1)
     with pytest.raises(ValueError, match="robot must be a plain name"):
         RobotSimConfig(robot="a/b")
+    with pytest.raises(ValueError, match="arm must be one of scripted, physical, got 'fr3'"):
+        RobotSimConfig(arm="fr3")
 
 
 def test_camera_reads_a_video_through_opencv(tmp_path: Path) -> None:

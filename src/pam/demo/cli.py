@@ -41,6 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="what the live stack's perception reports: a realistic module's noisy events and "
         "scene state (default) or the simulator's truth (to attribute a drop to noise)",
     )
+    p.add_argument(
+        "--arm",
+        choices=("scripted", "physical"),
+        default="scripted",
+        help="the live stack's arm: robot_sim's scripted arm (default, fast) or the FR3 in "
+        "MuJoCo with the OSC, driven by the executor over the bus (ArmCommand/RobotState)",
+    )
     p.add_argument("--eval-seeds", type=int, default=3, help="seeds of the evaluation (default 3)")
     p.add_argument(
         "--vlm-url",
@@ -84,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
                     vlm_url=args.vlm_url or DemoConfig.vlm_url,
                     vlm_model=args.vlm_model,
                     gate=args.gate,
+                    arm=args.arm,
                 ),
                 echo=lambda s: print(s, flush=True),
             )

@@ -45,10 +45,15 @@ class DemoConfig:
     vlm_url: str = "http://127.0.0.1:8000/v1"  # the OpenAI-compatible server (backend 'vlm')
     vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
     gate: bool = False  # the predictor asks its model only on ticks with news (pam.predictor.gate)
+    # 'scripted': robot_sim's scripted arm does the tasks (fast); 'physical': the FR3 in MuJoCo
+    # (robot_sim --arm physical), driven by the executor over the bus (--arm bus).
+    arm: str = "scripted"
 
     def __post_init__(self) -> None:
         if self.backend not in ("embedded", "vlm"):
             raise ValueError(f"backend must be 'embedded' or 'vlm', got {self.backend!r}")
+        if self.arm not in ("scripted", "physical"):
+            raise ValueError(f"arm must be 'scripted' or 'physical', got {self.arm!r}")
         if self.backend == "vlm" and self.render is None:
             raise ValueError("backend 'vlm' sees frames: robot_sim must render (render=None)")
 
@@ -152,7 +157,7 @@ class Stack:
         for p in (router, memory):
             p.wait_ready()
         services = [
-            Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
+            Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", *self.arm_args(), "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
             Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.zargs()), L / "predictor.log", "running"),
             Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
@@ -163,6 +168,13 @@ class Stack:
             self.procs.append(p.start())
         for p in services:
             p.wait_ready(120.0)
+
+    def arm_args(self) -> list[str]:
+        """The executor's arm: robot_sim's scripted one, or its physical FR3 over the bus (the
+        skill's longest carry takes ~30 s there, so a task gets 60 s)."""
+        if self.cfg.arm == "physical":
+            return ["--arm", "bus", "--max-task-time", "60"]
+        return ["--arm", "scripted"]
 
     def proc(self, name: str) -> Proc:
         return next(p for p in self.procs if p.name == name)
@@ -182,7 +194,7 @@ class Stack:
         """Play day ``d`` with robot_sim (a process of its own); its ground-truth folder."""
         c = self.cfg
         args = ["serve", "robot_sim", "--routine", c.routine, "--day", str(d), "--days", "1",
-                "--seed", str(c.seed), "--rate", str(c.rate), "--out", str(c.out / "days"), "--perception", c.perception, *self.zargs()]  # fmt: skip
+                "--seed", str(c.seed), "--rate", str(c.rate), "--out", str(c.out / "days"), "--perception", c.perception, "--arm", c.arm, *self.zargs()]  # fmt: skip
         if c.render:
             args += ["--render", c.render]
         if c.max_steps:
