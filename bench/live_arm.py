@@ -26,7 +26,6 @@ def main() -> None:
     args = ap.parse_args()
     routine = load_routine("scenario_a")
     sim = DeskSim(routine, seed=args.seed, day=args.day)
-    dt = 1.0 / routine.tick_hz
     sim.step()
     wall = time.perf_counter()
     arm = LiveArm(sim)
@@ -34,8 +33,7 @@ def main() -> None:
 
     wall, t0 = time.perf_counter(), sim.time
     while sim.time < args.start:
-        sim.step()
-        arm.tick(dt)
+        sim.step()  # the person, then the arm (DeskSim's arm slot)
     idle = (sim.time - t0) / (time.perf_counter() - wall)
     skipped = arm.stats.periods_skipped
     print(
@@ -49,10 +47,10 @@ def main() -> None:
             arm.act(skill)
 
     run0 = arm.stats.periods_run
+    arm.after_period = drive
     wall, t0 = time.perf_counter(), sim.time
     while skill.outcome is None and sim.time < args.start + 60:
         sim.step()
-        arm.tick(dt, drive)
     moving = (sim.time - t0) / (time.perf_counter() - wall)
     print(
         f"carrying: {moving:8.1f}x real time ({sim.time - t0:.1f} s simulated, "

@@ -11,13 +11,11 @@ from pam.sim.desk import DeskSim
 from pam.sim.live_arm import LiveArm
 from pam.sim.routine import Routine
 
-DT = 0.1
-
 
 def _play(sim: DeskSim, arm: LiveArm, until: float, drive=None) -> None:
+    arm.after_period = drive
     while sim.time < until and not sim.done:
-        sim.step()
-        arm.tick(DT, drive)
+        sim.step()  # the person, then the arm's physics (DeskSim's arm slot), then the tracker
 
 
 @pytest.fixture

@@ -75,6 +75,7 @@ class BusArm:
         self.live: LiveArm | None = None
         self.day = 0
         self.applied: collections.deque[tuple[int, float]] = collections.deque(maxlen=APPLIED_LOG)
+        self._estop_reason: str | None = None  # None: released; else engaged, with the reason
         self._reset_stream()
 
     def _put(self, msg: Message) -> None:  # a Zenoh thread: queue only
@@ -85,27 +86,27 @@ class BusArm:
         self._last_seq = 0
         self._last_cmd_t: float | None = None  # sim time of the last accepted command
         self._flag = ""  # the watchdog's or the last refusal's note, shown in `fault`
-        self._estop_reason = ""
 
     # --- the day ------------------------------------------------------------------------
-    def start_day(self, sim: DeskSim) -> None:
-        """Build the arm's desk for the day ``sim`` plays (at its first tick)."""
-        self.live, self.day = LiveArm(sim), sim.day
-        engaged = self._estop_reason
+    def start_day(self, sim: DeskSim, pace: Pace, scene: Callable[[], None]) -> None:
+        """Build the arm's desk for the day ``sim`` plays (before its first tick), in the
+        place of DeskSim's scripted arm: every ``sim.step()`` then runs the arm's tick, one
+        control period at a time; ``scene`` publishes the scene state of each period's end,
+        just before its RobotState (an executor sees the object and the hand of the same
+        instant). Commands sent between days are dropped; an e-stop engaged then (or
+        before) holds the new day's arm."""
+        while not self._inbox.empty():
+            msg = self._inbox.get_nowait()
+            if isinstance(msg, robot_pb2.EStop):
+                self._estop_reason = msg.reason if msg.engaged else None
+        self.live = LiveArm(sim, lambda: self._period(pace, scene))
+        self.day = sim.day
         self._reset_stream()
-        if engaged:  # an e-stop outlives the day
+        if self._estop_reason is not None:
             self.live.controller.estop(True)
-            self._estop_reason = engaged
 
     def end_day(self) -> None:
         self.live = None
-
-    def tick(self, dt: float, pace: Pace, scene: Callable[[], None]) -> None:
-        """Advance the arm ``dt`` s after a DeskSim step, one control period at a time;
-        ``scene`` publishes the scene state of each period's end, just before its
-        RobotState (an executor then sees the object and the hand of the same instant)."""
-        assert self.live is not None
-        self.live.tick(dt, lambda: self._period(pace, scene))
 
     def dress(self, msg: perception_pb2.SceneState) -> perception_pb2.SceneState:
         """Put the physical poses (centre, orientation) of the objects in the scene into
@@ -162,15 +163,14 @@ class BusArm:
         assert self.live is not None
         c = self.live.controller
         s = c.state()
-        estop = f"e-stop engaged{f': {self._estop_reason}' if self._estop_reason else ''}"
+        reason = self._estop_reason
+        estop = f"e-stop engaged{f': {reason}' if reason else ''}"
         fault = (c.fault or (estop if c.engaged else "")) or self._flag or s.fault
         return state_to_proto(replace(s, fault=fault), self.day)
 
     def _drain(self) -> None:
         while not self._inbox.empty():  # this thread is the only consumer
             msg = self._inbox.get_nowait()
-            if self.live is None:
-                continue  # between days: nothing to move
             if isinstance(msg, robot_pb2.EStop):
                 self._estop(msg)
             else:
@@ -182,7 +182,7 @@ class BusArm:
         if msg.engaged:
             self._estop_reason = msg.reason
         else:
-            self._estop_reason = ""
+            self._estop_reason = None
             if c.fault:
                 c.reset_fault()  # release and recover, as after Franka's e-stop
             self._flag = ""
@@ -212,8 +212,7 @@ class BusArm:
         self._flag = f"refused: {reason}"
         c = self.live.controller
         if not (c.engaged or c.fault):
-            s = c.state()
-            c.set_target(s.ee_pose, s.gripper_width)
+            c.hold()
 
     def _watchdog(self) -> None:
         if self._last_cmd_t is None or self.live.time - self._last_cmd_t <= WATCHDOG_S + 1e-9:
@@ -222,8 +221,7 @@ class BusArm:
         self._last_cmd_t = None
         c = self.live.controller
         if not (c.engaged or c.fault):
-            s = c.state()
-            c.set_target(s.ee_pose, s.gripper_width)
+            c.hold()
         self._flag = f"watchdog: no ArmCommand for {gap:.2f} s; holding (communication reflex)"
 
 

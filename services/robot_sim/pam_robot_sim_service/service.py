@@ -121,10 +121,11 @@ class RobotSimService:
             scene = DeskScene(routine.objects, *cfg.render)
         dt = 1.0 / routine.tick_hz
         state_every = max(1, round(routine.tick_hz / STATE_HZ))
-        if self._arm is not None:
-            self._arm.start_day(sim)  # builds and settles the desk before the clock starts
         wall0 = time.monotonic()
-        pace = (lambda t_s: wall0 + t_s / cfg.rate) if cfg.rate > 0 else None
+        if self._arm is not None:  # the physical arm in DeskSim's arm slot (each step runs it)
+            pace = (lambda t_s: wall0 + t_s / cfg.rate) if cfg.rate > 0 else None
+            self._arm.start_day(sim, pace, lambda: self._publish_scene(sim))
+            wall0 = time.monotonic()  # the desk is built and settled: the clock starts now
         next_clock = wall0
         next_frame = 0
         ticks = 0
@@ -134,9 +135,7 @@ class RobotSimService:
                 for event in sim.step():
                     msg = perception_wire.event_to_pb(event, day)
                     self._pub_events.put(msg.SerializeToString())
-                if self._arm is not None:  # scene and arm state at every control period
-                    self._arm.tick(dt, pace, lambda: self._publish_scene(sim))
-                elif ticks % state_every == 0 and sim.last_seen is not None:
+                if self._arm is None and ticks % state_every == 0 and sim.last_seen is not None:
                     self._publish_scene(sim)
                     publish(
                         self.session,
@@ -173,6 +172,8 @@ class RobotSimService:
 
     def _publish_scene(self, sim: DeskSim) -> None:
         """The tracker's latest report (with the physical poses when the arm is physical)."""
+        if sim.last_seen is None:
+            return
         publish(self.session, keys.SCENE_STATE.key(self.config.robot), state_pb(sim, self._arm))
 
     def _clock(self, day: int, t: float, wall0: float, now: float, *, running: bool) -> None:

@@ -103,5 +103,4 @@ class SceneLoop(ArmLoop):
         return super().tick(_Tap(policy, self.on_step), task)
 
     def hold(self) -> None:
-        state = self.controller.state()
-        self.controller.set_target(state.ee_pose, state.gripper_width)
+        self.controller.hold()

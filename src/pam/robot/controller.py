@@ -178,6 +178,11 @@ class ArmController:
             self._hold_here()
         self._estop = engaged
 
+    def hold(self) -> None:
+        """Hold the current TCP pose; the gripper keeps its command, so what it holds stays
+        held (commanding the measured opening instead would let go of it)."""
+        self._hold_here()
+
     def reset_fault(self) -> None:
         """Clear a latched reflex; the arm then holds its current pose."""
         self._fault = ""

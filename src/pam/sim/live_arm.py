@@ -1,10 +1,11 @@
 """The FR3 in MuJoCo beside a running :class:`pam.sim.desk.DeskSim` day: the physical arm.
 
 :class:`LiveArm` builds the one desk (:func:`pam.sim.arm_scene.build_arm_desk`) from the
-day's world when the day starts and is advanced after every DeskSim tick by that tick's
-simulated time, at the physics rate, with the :class:`~pam.robot.controller.ArmController`
-tracking the latest target (whoever sets it: the robot_sim service from ``ArmCommand``, a
-test or a benchmark in-process, once per control period through ``after_period``).
+day's world when the day starts and takes the scripted arm's place in DeskSim: every tick
+it advances by that tick's simulated time, at the physics rate, with the
+:class:`~pam.robot.controller.ArmController` tracking the latest target (whoever sets it:
+the robot_sim service from ``ArmCommand``, a test or a benchmark in-process, once per
+control period through ``after_period``).
 
 The two models are kept one world:
 
@@ -41,6 +42,7 @@ from pam.robot.skill import PickPlaceSkill, PickPlaceTask
 from pam.sim.arm_scene import ArmDesk, build_arm_desk, half_height
 from pam.sim.arm_world import DeskArmWorld
 from pam.sim.desk import DeskSim
+from pam.sim.robot import RobotReply
 from pam.sim.scene import LID_OPEN_RAD, Mannequin
 from pam.sim.trials import desk_skill_config
 
@@ -65,10 +67,20 @@ class LiveArmStats:
 
 
 class LiveArm:
-    """The physical FR3 at the desk of ``sim`` (build it when the day starts)."""
+    """The physical FR3 at the desk of ``sim``, in the place of its scripted arm.
 
-    def __init__(self, sim: DeskSim) -> None:
+    Build it when the day starts: it takes ``sim.arm``'s slot, so each ``sim.step()`` runs
+    the person, then this arm's physics for the tick (:meth:`update`), then the tracker, as
+    with the scripted arm: what the arm let go of is seen for a tick before the person, who
+    may have been waiting for it, reacts. ``after_period`` is called after every control
+    period of physics (set the next target, publish the state).
+    """
+
+    busy = False  # DeskSim's end of day does not wait for it
+
+    def __init__(self, sim: DeskSim, after_period: Callable[[], None] | None = None) -> None:
         self.sim = sim
+        self.after_period = after_period
         w = sim.world
         self.desk: ArmDesk = build_arm_desk(w, crumple_wipes=True)
         d = self.desk
@@ -105,6 +117,16 @@ class LiveArm:
         self.physics(SETTLE_STEPS)
         d.data.time = sim.time
         self.controller.reset_fault()  # the hold target restarts at the settled pose
+        sim.arm = self
+
+    # --- DeskSim's arm slot ----------------------------------------------------------------
+    def update(self) -> None:
+        """One DeskSim tick of the arm (DeskSim calls it after the person's update)."""
+        self.tick(1.0 / self.sim.world.tick_hz, self.after_period)
+
+    def pick_place(self, name: str, destination: str) -> RobotReply:
+        """The physical arm takes targets, not pick-and-place requests."""
+        return RobotReply(False, "the physical arm is commanded with arm targets")
 
     # --- driving -------------------------------------------------------------------------
     @property
