@@ -23,7 +23,7 @@ from pam.bus import keys
 from pam.bus.session import publish, subscribe
 from pam.executor.bus_arm import BusArmRuntime, BusDeskWorld
 from pam.executor.executor import Executor, ExecutorConfig
-from pam.executor.status import Phase
+from pam.executor.status import Phase, Refusal
 from pam.memory.catalog import builtin_catalog
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, robot_pb2
@@ -153,14 +153,19 @@ def test_executor_carries_a_task_on_the_bus_and_an_estop_fails_the_next(
         world,
         runtime,
         world.skill_factory,
-        ExecutorConfig(max_task_time=60.0),
+        ExecutorConfig(max_task_time=60.0, success_on_release=True),
     )
     stream = ex.watch()
     try:
         assert runtime.wait(60.0) and world.wait(10.0), sim.output()
-        # T4 (the milk to the shelf) is appropriate from 65.3 s of day 1 (seed 0).
-        arm.wait(lambda s: s.time.t_s >= 66.0, timeout=120.0)
+        # T4 (the milk to the shelf) is appropriate from 65.3 s of day 1 (seed 0), once the
+        # person has let go of the milk: dispatch it at the first moment it is feasible.
+        arm.wait(lambda s: s.time.t_s >= 65.0, timeout=120.0)
         status = ex.dispatch(T4, task_index=3)
+        while status.refusal is Refusal.PERSON_HOLDS and runtime.time < 90.0:
+            t = runtime.time
+            arm.wait(lambda s, t=t: s.time.t_s >= t + 0.5)
+            status = ex.dispatch(T4, task_index=3)
         assert status.phase is Phase.ACCEPTED, status
         final = ex.wait(status.task_id, timeout=240.0)
         assert final.phase is Phase.SUCCEEDED, (final, sim.output()[-2000:])
@@ -183,6 +188,10 @@ def test_executor_carries_a_task_on_the_bus_and_an_estop_fails_the_next(
         final = ex.wait(status.task_id, timeout=30.0)
         assert final.phase is Phase.FAILED and "e-stop engaged" in final.reason, final
         arm.estop(False)
+        # The milk is still in the gripper: no task may open it over the desk.
+        refused = ex.dispatch("Pick up the used wet wipe and place it in the trash can.")
+        assert refused.phase is Phase.REFUSED, refused
+        assert refused.reason == "busy: the gripper still holds the milk", refused
         assert sim.proc.wait(240) == 0, sim.output()[-2000:]
     finally:
         ex.close()

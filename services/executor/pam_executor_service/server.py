@@ -10,6 +10,7 @@ scripted arm (``pam.executor.robot_sim``) or its physical FR3 (``pam.executor.bu
 from __future__ import annotations
 
 import sys
+import threading
 from concurrent import futures
 from typing import TextIO
 
@@ -59,6 +60,8 @@ class ExecutorServer(GrpcServer):
                 ExecutorConfig(max_task_time=config.max_task_time),
             )
         self.executor = executor
+        if self._owns_executor:  # one line per finished task in the service's log
+            threading.Thread(target=_log_outcomes, args=(executor,), daemon=True).start()
         self.servicer = ExecutorServicer(executor)
         server = grpc.server(
             futures.ThreadPoolExecutor(
@@ -84,13 +87,10 @@ class ExecutorServer(GrpcServer):
         else:
             world = RobotSimWorld(session, config.robot)
             runtime, factory = RobotSimRuntime(session, config.robot, world), sim_policy_factory
-        return Executor(
-            builtin_catalog(config.scenario),
-            world,
-            runtime,
-            factory,
-            ExecutorConfig(max_task_time=config.max_task_time),
+        settings = ExecutorConfig(
+            max_task_time=config.max_task_time, success_on_release=config.arm == "bus"
         )
+        return Executor(builtin_catalog(config.scenario), world, runtime, factory, settings)
 
     def _end_streams(self) -> None:
         if self._owns_executor:
@@ -101,6 +101,18 @@ class ExecutorServer(GrpcServer):
             self.scene.close()
         if self._zenoh is not None:
             self._zenoh.__exit__(None, None, None)
+
+
+def _log_outcomes(executor: Executor) -> None:
+    """Print every task's end (until the executor closes its streams)."""
+    for status in executor.watch():
+        if status.phase.terminal:
+            why = f": {status.reason}" if status.reason else ""
+            print(
+                f"task {status.task_id} {status.phase.value} at t={status.time:.1f}s"
+                f" ({status.action}){why}",
+                flush=True,
+            )
 
 
 def run(config: ExecutorServiceConfig, out: TextIO = sys.stdout) -> int:

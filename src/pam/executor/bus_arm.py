@@ -48,6 +48,7 @@ class BusDeskWorld(RobotSimWorld):
 
     def __init__(self, session: zenoh.Session, robot: str, routine: Routine) -> None:
         super().__init__(session, robot)
+        self.release_settles_at_once = True  # robot_sim judges a release from the physics
         self.layout = DeskLayout(routine.objects)
         self.specs = {o.name: o for o in routine.objects}
 
@@ -120,6 +121,7 @@ class BusArmRuntime:
         )
         self._first_command: float | None = None
         self._done_at: float | None = None
+        self._last_width: float | None = None
 
     def _on_state(self, msg: robot_pb2.RobotState) -> None:
         with self._cond:
@@ -162,12 +164,12 @@ class BusArmRuntime:
         return outcome
 
     def hold(self) -> None:
-        """Hold the arm where it is and end the command stream."""
+        """Hold the arm where it is (the gripper as last commanded) and end the stream."""
         with self._cond:
             state = self._state
         if state is not None:
             t = state.time.t_s
-            self._command(pose_from_proto(state.ee_pose), state.gripper_width, t)
+            self._command(pose_from_proto(state.ee_pose), self._width(state), t)
             self._end_stream(t)
 
     def close(self) -> None:
@@ -220,10 +222,16 @@ class BusArmRuntime:
             return outcome  # the executor's judge names where the object is
         with self._cond:
             state = self._state
-        self._command(pose_from_proto(state.ee_pose), state.gripper_width, t)
+        self._command(pose_from_proto(state.ee_pose), self._width(state), t)
         return None
 
+    def _width(self, state: robot_pb2.RobotState) -> float:
+        """The gripper opening last commanded (the measured one if none yet): holding the
+        measured opening of a grasped object would let go of it."""
+        return state.gripper_width if self._last_width is None else self._last_width
+
     def _command(self, pose: Pose, width: float, t: float) -> None:
+        self._last_width = float(width)
         self._send(robot_pb2.ArmCommand(ee_target=pose_to_proto(pose), gripper_width=width), t)
         if self._first_command is None:
             self._first_command = t

@@ -6,7 +6,7 @@ action against the catalogue and the :class:`~pam.executor.world.World`, refuses
 a reason or accepts it, and runs it on its own worker thread: a policy from the factory is
 driven by the :class:`~pam.executor.runtime.ArmRuntime` at 20 Hz until it ends, the task
 is cancelled, or it times out. Success is judged from the world, not from the policy: the
-object at its destination and nothing else moved.
+object at its destination and nothing else moved (but what the person handled meanwhile).
 """
 
 from __future__ import annotations
@@ -44,6 +44,10 @@ class ExecutorConfig:
 
     max_task_time: float = 40.0  # s of runtime clock per task (the skill needs 10-20 s)
     cancel_timeout_s: float = 10.0  # wall s a cancel waits for the worker to stop the arm
+    # End a task as soon as the world reports the object released at its destination (the
+    # skill in its release or retreat phase), the arm holding there: a live person who was
+    # waiting for it may take it at once, before the skill's own end.
+    success_on_release: bool = False
 
     def __post_init__(self) -> None:
         if self.max_task_time <= 0:
@@ -211,6 +215,13 @@ class Executor:
             )
         if place in ("gone", "gripper"):
             return refuse(Refusal.OBJECT_UNAVAILABLE, f"the {name} is {place}", index)
+        # A task that failed holding something (an e-stop mid-carry) left it in the gripper:
+        # the next task would open the fingers over whatever is below.
+        held = next(
+            (n for n in self.world.object_names() if self.world.place_of(n) == "gripper"), None
+        )
+        if held is not None:
+            return refuse(Refusal.BUSY, f"the gripper still holds the {held}", index)
         if place == goal:
             return refuse(Refusal.SATISFIED, f"the {name} is already {task.location}", index)
         spec = PickPlaceTask(name, self.world.half_extents(name), region, task.action)
@@ -259,6 +270,9 @@ class Executor:
                 self.runtime.hold()
                 return Phase.CANCELLED, ""
             outcome = self.runtime.tick(policy, text)
+            # What the person handles meanwhile moves by their hand, not the robot's.
+            for name in self.world.person_contacts():
+                before.pop(name, None)
             phase = getattr(policy, "phase", None)
             if phase != last_phase and phase in _SKILL_PROGRESS:
                 self._update(job, Phase.RUNNING, _SKILL_PROGRESS[phase])
@@ -269,6 +283,10 @@ class Executor:
                     outcome = Outcome(True, "", self.runtime.time - t0)
             if outcome is not None:
                 return self._judge(job, outcome, before)
+            released = phase in ("release", "retreat") and self.config.success_on_release
+            if outcome is None and released and self._placed(job):
+                self.runtime.hold()
+                return self._judge(job, Outcome(True, "", self.runtime.time - t0), before)
             if job.object_name in self.world.person_contacts():
                 self.runtime.hold()
                 return Phase.FAILED, f"the person took or touched the {job.object_name}"

@@ -39,7 +39,9 @@ class RobotSimWorld:
 
     Like System 2 it sees only what perception publishes, noise included; an object's
     place is believed once it has been reported for ``settle_s`` (a glitch does not make
-    a finished task look like it disturbed something). What the arm may really grasp is
+    a finished task look like it disturbed something), or at once when it leaves the
+    gripper and ``release_settles_at_once`` (the arm's own release, which it is watching).
+    What the arm may really grasp is
     the simulator's own check (it refuses what the person holds).
     """
 
@@ -49,6 +51,7 @@ class RobotSimWorld:
         self._places: dict[str, str] = {}  # the settled place of each object
         self._pending: dict[str, tuple[str, float]] = {}
         self.settle_s = settle_s
+        self.release_settles_at_once = False
         self._seen = threading.Event()
         self._sub = subscribe(
             session, keys.SCENE_STATE.key(robot), perception_pb2.SceneState, self._on_state
@@ -61,7 +64,8 @@ class RobotSimWorld:
             for name, o in self._objects.items():
                 place = _PLACE.get(o.place, "desk")
                 known = self._places.get(name)
-                if known is None or place == known:
+                at_once = known == "gripper" and self.release_settles_at_once
+                if known is None or place == known or at_once:
                     self._places[name] = place
                     self._pending.pop(name, None)
                     continue
