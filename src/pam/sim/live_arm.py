@@ -59,7 +59,8 @@ RESTING = ("storage", "trash", "desk", "near_person")
 
 @dataclass
 class LiveArmStats:
-    """What the arm's physics cost: periods run and skipped, and wall time (for the bench)."""
+    """Control periods whose physics ran and were skipped, and every (arm geom, mannequin
+    geom) pair that touched."""
 
     periods_run: int = 0
     periods_skipped: int = 0
@@ -275,8 +276,6 @@ class LiveArm:
         if speed > REST_SPEED and self.time - self._released_at < RELEASE_WAIT_S:
             return
         place = self.view.place_of(held)
-        if place == "gripper":  # pragma: no cover - judged above
-            return
         t_pick = self._picked[1] if self._picked else w.time
         if place == "gone":  # fell off the desk: the robot dropped it
             sim.hand.holding = None
