@@ -18,6 +18,7 @@ import grpc
 
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.interface import PolicyFactory, skill_factory
+from pam.executor.status import Phase
 from pam.executor.tabletop import Tabletop, build_tabletop
 from pam.grpc_server import GrpcServer, run_until_stopped
 from pam.memory.catalog import builtin_catalog
@@ -104,9 +105,9 @@ class ExecutorServer(GrpcServer):
 
 
 def _log_outcomes(executor: Executor) -> None:
-    """Print every task's end (until the executor closes its streams)."""
+    """Print the end of every accepted task (until the executor closes its streams)."""
     for status in executor.watch():
-        if status.phase.terminal:
+        if status.phase.terminal and status.phase is not Phase.REFUSED:
             why = f": {status.reason}" if status.reason else ""
             print(
                 f"task {status.task_id} {status.phase.value} at t={status.time:.1f}s"
