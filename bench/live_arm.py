@@ -11,6 +11,7 @@ carrying (MuJoCo + the OSC at 500 Hz). Target: >= 10x with the arm moving.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from pam.sim.desk import DeskSim
@@ -31,13 +32,15 @@ def main() -> None:
     arm = LiveArm(sim)
     print(f"desk built and settled in {time.perf_counter() - wall:.3f} s")
 
-    wall, t0 = time.perf_counter(), sim.time
+    wall, cpu, t0 = time.perf_counter(), time.process_time(), sim.time
     while sim.time < args.start:
         sim.step()  # the person, then the arm (DeskSim's arm slot)
     idle = (sim.time - t0) / (time.perf_counter() - wall)
+    idle_cpu = (sim.time - t0) / (time.process_time() - cpu)
     skipped = arm.stats.periods_skipped
     print(
-        f"idle:     {idle:8.1f}x real time ({skipped} of {skipped + arm.stats.periods_run} periods skipped)"
+        f"idle:     {idle:8.1f}x real time, {idle_cpu:6.1f}x per CPU second "
+        f"({skipped} of {skipped + arm.stats.periods_run} periods skipped)"
     )
 
     skill = arm.skill("cereal", "next to the person")
@@ -48,14 +51,19 @@ def main() -> None:
 
     run0 = arm.stats.periods_run
     arm.after_period = drive
-    wall, t0 = time.perf_counter(), sim.time
-    while skill.outcome is None and sim.time < args.start + 60:
+    wall, cpu, t0 = time.perf_counter(), time.process_time(), sim.time
+    done: list = []
+    while not done and skill.outcome is None and sim.time < args.start + 60:
         sim.step()
+        done = [a for a in sim.actions if a.actor == "robot"]
     moving = (sim.time - t0) / (time.perf_counter() - wall)
+    moving_cpu = (sim.time - t0) / (time.process_time() - cpu)
     print(
-        f"carrying: {moving:8.1f}x real time ({sim.time - t0:.1f} s simulated, "
-        f"{arm.stats.periods_run - run0} periods of physics; outcome {skill.outcome})"
+        f"carrying: {moving:8.1f}x real time, {moving_cpu:6.1f}x per CPU second "
+        f"({sim.time - t0:.1f} s simulated, {arm.stats.periods_run - run0} periods of physics)"
     )
+    what = f"{done[0].result} to {done[0].destination}" if done else f"not done ({skill.outcome})"
+    print(f"the cereal: {what}; load average {os.getloadavg()[0]:.1f}")
     print(f"target >= 10x while carrying: {'met' if moving >= 10 else 'NOT met'}")
 
 

@@ -95,6 +95,7 @@ class LiveArm:
         self.substeps = max(1, round(self.controller.config.control_period / d.model.opt.timestep))
         self.stats = LiveArmStats()
         self._mannequin = Mannequin(d.model)
+        self._person_pose: tuple | None = None
         m = d.model
         self._free = {n: m.joint(n) for n in w.objects}
         self._geoms = {
@@ -206,7 +207,10 @@ class LiveArm:
     def sync(self) -> None:
         """Follow DeskSim: the mannequin, the lid, and every object the person moved."""
         w = self.sim.world
-        self._mannequin.pose(self.data, w)
+        person = (w.person.posture, w.person.activity, w.person.reach)
+        if person != self._person_pose:  # posed from these alone (pam.sim.scene.Mannequin)
+            self._person_pose = person
+            self._mannequin.pose(self.data, w)
         self.view.held = frozenset(w.person.holding)
         self.view.touching = frozenset(w.person.touching)
         for n, rec in w.objects.items():
