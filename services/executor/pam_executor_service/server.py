@@ -2,14 +2,15 @@
 
 ``ExecutorServer`` builds and owns everything (usable in-process by tests); ``run`` is the
 foreground loop of ``pam serve executor``: start, print the bound address, stop gracefully
-on SIGTERM or SIGINT. For now the executor drives the standalone tabletop
-(``pam.executor.tabletop``) with in-process physics; driving ``robot_sim`` over Zenoh comes
-with the services issue.
+on SIGTERM or SIGINT. The executor drives the standalone tabletop
+(``pam.executor.tabletop``) with in-process physics, or ``robot_sim`` over Zenoh: its
+scripted arm (``pam.executor.robot_sim``) or its physical FR3 (``pam.executor.bus_arm``).
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 from concurrent import futures
 from typing import TextIO
 
@@ -17,6 +18,7 @@ import grpc
 
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.interface import PolicyFactory, skill_factory
+from pam.executor.status import Phase
 from pam.executor.tabletop import Tabletop, build_tabletop
 from pam.grpc_server import GrpcServer, run_until_stopped
 from pam.memory.catalog import builtin_catalog
@@ -59,6 +61,8 @@ class ExecutorServer(GrpcServer):
                 ExecutorConfig(max_task_time=config.max_task_time),
             )
         self.executor = executor
+        if self._owns_executor:  # one line per finished task in the service's log
+            threading.Thread(target=_log_outcomes, args=(executor,), daemon=True).start()
         self.servicer = ExecutorServicer(executor)
         server = grpc.server(
             futures.ThreadPoolExecutor(
@@ -75,15 +79,19 @@ class ExecutorServer(GrpcServer):
 
         self._zenoh = open_session(config.zenoh)
         session = self._zenoh.__enter__()
-        world = RobotSimWorld(session, config.robot)
-        runtime = RobotSimRuntime(session, config.robot, world)
-        return Executor(
-            builtin_catalog(config.scenario),
-            world,
-            runtime,
-            sim_policy_factory,
-            ExecutorConfig(max_task_time=config.max_task_time),
+        if config.arm == "bus":
+            from pam.executor.bus_arm import BusArmRuntime, BusDeskWorld
+            from pam.sim.routine import load_routine
+
+            world = BusDeskWorld(session, config.robot, load_routine(config.scenario))
+            runtime, factory = BusArmRuntime(session, config.robot, world), world.skill_factory
+        else:
+            world = RobotSimWorld(session, config.robot)
+            runtime, factory = RobotSimRuntime(session, config.robot, world), sim_policy_factory
+        settings = ExecutorConfig(
+            max_task_time=config.max_task_time, success_on_release=config.arm == "bus"
         )
+        return Executor(builtin_catalog(config.scenario), world, runtime, factory, settings)
 
     def _end_streams(self) -> None:
         if self._owns_executor:
@@ -96,9 +104,24 @@ class ExecutorServer(GrpcServer):
             self._zenoh.__exit__(None, None, None)
 
 
+def _log_outcomes(executor: Executor) -> None:
+    """Print the end of every accepted task (until the executor closes its streams)."""
+    for status in executor.watch():
+        if status.phase.terminal and status.phase is not Phase.REFUSED:
+            why = f": {status.reason}" if status.reason else ""
+            print(
+                f"task {status.task_id} {status.phase.value} at t={status.time:.1f}s"
+                f" ({status.action}){why}",
+                flush=True,
+            )
+
+
 def run(config: ExecutorServiceConfig, out: TextIO = sys.stdout) -> int:
     """Serve until SIGTERM or SIGINT, then stop gracefully; the exit status is 0."""
-    world = "robot_sim over Zenoh" if config.world == "robot_sim" else "standalone tabletop"
+    world = {
+        "robot_sim": f"robot_sim over Zenoh, {config.arm} arm",
+        "tabletop": "standalone tabletop",
+    }[config.world]
     return run_until_stopped(
         "executor",
         lambda: ExecutorServer(config),
