@@ -18,10 +18,8 @@ from pathlib import Path
 
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
-from pam.day import load_day
 from pam.demo.processes import Proc, free_port, pam_cmd
-from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
-from pam.memory.catalog import NO_ACT
+from pam.eval.day_score import score_day
 from pam.memory.store import MemoryKey, NotFound
 from pam.v1 import decision_pb2
 
@@ -67,42 +65,6 @@ class DecisionLog:
     def day(self, d: int) -> dict[int, decision_pb2.Decision]:
         with self._lock:
             return dict(self.by_day.get(d, {}))
-
-
-def score_day(day_dir: Path, decisions: dict[int, decision_pb2.Decision]) -> dict:
-    """Per-frame metrics of one closed-loop day: the system's output is the task it chose when
-    the safety rules let it (what it dispatched or would have, had the arm been free)."""
-    day = load_day(day_dir, check_frames=False)
-    truth = day.truth.label_indices(day.catalog)
-    pred = []
-    for i in range(len(truth)):
-        d = decisions.get(round(i / day.fps))
-        ok = d is not None and d.task_index != NO_ACT and (not d.veto or "running" in d.veto)
-        pred.append(d.task_index if ok else NO_ACT)
-    m = frame_metrics(truth, pred, len(day.catalog))
-    occ = [Occurrence(o.task_index, o.appropriate_from, o.deadline) for o in day.truth.occurrences]
-    fires = first_fires(occ, [(i / day.fps, p) for i, p in enumerate(pred)])
-    actions = day.truth.actions
-    robot = [a for a in actions if a.actor == "robot" and a.result == "done"]
-    undone = [
-        a for a in actions if a.actor == "person" and a.reaction and a.kind not in ("skip", "wait")
-    ]
-    return {
-        "precision": m.precision,
-        "recall": m.recall,
-        "f1": m.f1,
-        "no_act_f1": m.no_act.f1,
-        "first_fire_delay_s": mean_delay(fires),
-        "decisions": len(decisions),
-        "dispatched": sum(d.dispatched for d in decisions.values()),
-        "stale_ticks_skipped": sum(d.dropped_ticks for d in decisions.values()),
-        "model_calls": sum(d.model_calls for d in decisions.values()),
-        "prompt_tokens": sum(d.prompt_tokens for d in decisions.values()),
-        "completion_tokens": sum(d.completion_tokens for d in decisions.values()),
-        "robot_tasks_done": len(robot),
-        "person_undid": len(undone),
-        "frames": len(truth),
-    }
 
 
 class Stack:
@@ -158,7 +120,7 @@ class Stack:
             Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
         ]  # fmt: skip
         if c.dashboard:
-            services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
+            services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--routine", c.routine, "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
         for p in services:
             self.procs.append(p.start())
         for p in services:
@@ -194,7 +156,10 @@ class Stack:
         return c.out / "days" / f"day_{d:02d}"
 
     def stop(self) -> dict[str, int | None]:
-        return {p.name: p.stop() for p in reversed(self.procs)}
+        # The dashboard compacts its recording as it stops: give it the time to.
+        return {
+            p.name: p.stop(60.0 if p.name == "dashboard" else 10.0) for p in reversed(self.procs)
+        }
 
 
 def _wait_version(store, key: MemoryKey, reason: str, timeout: float) -> bool:
