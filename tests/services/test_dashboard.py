@@ -131,6 +131,8 @@ def test_dashboard_logs_every_panel(hub, tmp_path: Path) -> None:
                 ),
                 20,
             ), counts
+            publish(session, keys.DAY_END.key(ROBOT), decision_pb2.DayEnd(time=_t(6.0)))
+            assert _until(lambda: counts.get("day_end", 0) >= 1, 20), counts
             # A new version written while the dashboard follows the watch stream.
             store.update(key, fsm, expected_version=1, author="reflector", reason="day 2")
             assert _until(lambda: counts.get("memory", 0) >= 2, 20), counts
@@ -151,15 +153,20 @@ def test_dashboard_logs_every_panel(hub, tmp_path: Path) -> None:
             values.setdefault(f"{chunk.entity_path}:{name}", []).extend(
                 batch.column(name).to_pylist()
             )
-    assert "EncodedImage:blob" in columns["/camera/feed"]
+    # The back_pair feed, split into its two labelled views.
+    for view in ("/camera/left_back", "/camera/right_back"):
+        assert {"VideoStream:sample"} & columns[view] or {"EncodedImage:blob"} & columns[view]
     assert {"GraphNodes:node_ids", "GraphEdges:edges"} <= columns["/memory/graph"]
     assert any("TextLog:text" in c for p, c in columns.items() if p == "/decisions")
     assert "/tasks/dispatched" in columns and "/tasks/outcomes" in columns
     assert "Transform3D:translation" in columns["/world/arm/ee"]
-    assert "Points3D:positions" in columns["/world/objects"]
+    assert "Boxes3D:half_sizes" in columns["/world/objects/bowl"]
     labels = [x for row in values["/memory/graph:GraphNodes:labels"] for x in row]
     assert "[eating]" in labels  # the current state, highlighted
     texts = [x for row in values["/memory/version:TextLog:text"] for x in row]
     assert any("@2 by reflector" in t for t in texts), texts
+    # The reflector's version is stamped at the end of the day it followed, not at 0 s.
+    runs = values["/memory/version:run"]
+    assert runs[texts.index(next(t for t in texts if "@2" in t))].total_seconds() == 6.0
     decision = [x for row in values["/decisions:TextLog:text"] for x in row][0]
     assert "reasoning: cereal comes next" in decision

@@ -5,6 +5,7 @@
 worker thread (rerun's time cursor is per thread). ``pam dashboard`` runs it.
 """
 
-from pam.dashboard.logger import DashboardLogger, blueprint
+from pam.dashboard.blueprint import blueprint
+from pam.dashboard.logger import DashboardLogger
 
 __all__ = ["DashboardLogger", "blueprint"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import textwrap
+from pathlib import Path
 
 from pam.bus.service import add_zenoh_arguments, stop_on_signals, zenoh_config_from_args
 from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
@@ -12,8 +13,10 @@ from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 def _run(args: argparse.Namespace) -> int:
     import rerun as rr
 
+    from pam.dashboard import rrd
+    from pam.dashboard.blueprint import blueprint
     from pam.dashboard.dashboard import Dashboard, MemorySource
-    from pam.dashboard.logger import blueprint
+    from pam.dashboard.video import h264_available
 
     try:
         zcfg = zenoh_config_from_args(args)
@@ -25,7 +28,21 @@ def _run(args: argparse.Namespace) -> int:
         )
     if bool(args.memory) != bool(args.user):
         raise CliError("dashboard: --memory and --user go together")
-    rec = rr.RecordingStream("pam_dashboard", recording_id=args.recording_id)
+    if args.video == "h264" and not h264_available():
+        raise CliError("dashboard: --video h264 needs PyAV (pip install av), or use --video jpeg")
+    routine = None
+    if args.routine:
+        from pam.sim.routine import RoutineError, load_routine
+
+        try:
+            load_routine(args.routine)
+        except (RoutineError, OSError, ValueError) as exc:
+            raise CliError(f"dashboard: {exc}", EXIT_USAGE) from None
+        routine = args.routine
+    live = bool(args.serve or args.spawn or args.connect)
+    rec = rr.RecordingStream(
+        "pam_dashboard", recording_id=args.recording_id, batcher_config=rrd.batcher(live)
+    )
     bp = blueprint()
     try:
         if args.save:
@@ -40,11 +57,16 @@ def _run(args: argparse.Namespace) -> int:
     except (OSError, RuntimeError) as exc:
         raise CliError(f"dashboard: {exc}", EXIT_SERVER) from None
     memory = MemorySource(args.memory, args.user, args.name, args.token) if args.memory else None
-    dash = Dashboard(rec, zcfg, args.robot, memory, raw_views=args.raw_views)
+    dash = Dashboard(
+        rec, zcfg, args.robot, memory, raw_views=args.raw_views, routine=routine, codec=args.video
+    )
     with stop_on_signals() as stop:
         status = dash.run(stop, args.max_seconds)
     rec.flush()
     rec.disconnect()
+    if args.save and not args.no_optimize:
+        why = rrd.optimize(Path(args.save))
+        print(f"dashboard: {args.save} {'left as recorded: ' + why if why else 'optimized'}", flush=True)  # fmt: skip
     return status
 
 
@@ -78,6 +100,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--name", default="fsm", help="which memory (default %(default)s)")
     p.add_argument("--token", default=None, help="memory service token (reads need none)")
     p.add_argument("--raw-views", action="store_true", help="also log the raw views (heavy)")
+    p.add_argument(
+        "--routine",
+        metavar="NAME|FILE",
+        help="the routine on the desk: objects drawn as their shapes and colours, tasks named",
+    )
+    p.add_argument(
+        "--video",
+        choices=("h264", "jpeg"),
+        default=None,
+        help="camera views as H.264 streams (default when PyAV is installed) or JPEG frames",
+    )
+    p.add_argument(
+        "--no-optimize",
+        action="store_true",
+        help="leave the --save file as recorded (default: compact it with rerun rrd optimize)",
+    )
     p.add_argument("--max-seconds", type=float, metavar="S", help="stop after S wall seconds")
     add_zenoh_arguments(p)
     p.set_defaults(func=_run)

@@ -47,8 +47,12 @@ class Dashboard:
         robot: str = "desk",
         memory: MemorySource | None = None,
         raw_views: bool = False,
+        routine: str | None = None,
+        codec: str | None = None,
     ) -> None:
-        self.logger = DashboardLogger(rec)
+        # Raw views at full rate only when asked; otherwise at most one frame a second each.
+        period = 0.0 if raw_views else 0.999
+        self.logger = DashboardLogger(rec, routine=routine, codec=codec, frame_period_s=period)
         self.zenoh, self.robot, self.memory, self.raw_views = zenoh, robot, memory, raw_views
         self.inbox: queue.Queue[tuple[Callable, tuple]] = queue.Queue(maxsize=10_000)
         self.ready = threading.Event()
@@ -68,11 +72,12 @@ class Dashboard:
                 (keys.SCENE_STATE.key(robot), perception_pb2.SceneState, log.scene_state),
                 (keys.DECISION.key(robot), decision_pb2.Decision, log.decision),
                 (keys.ARM_STATE.key(robot), robot_pb2.RobotState, log.arm),
+                (keys.DAY_END.key(robot), decision_pb2.DayEnd, log.day_end),
             ]
-            if self.raw_views:
-                topics.append(
-                    (keys.CAMERA_RAW.key(robot, view="*"), perception_pb2.Frame, log.frame)
-                )
+            # The wrist camera is not in the back_pair feed: its raw view (thinned to 1 fps
+            # unless every raw view is asked for).
+            raw = "*" if self.raw_views else "wrist"
+            topics.append((keys.CAMERA_RAW.key(robot, view=raw), perception_pb2.Frame, log.frame))
             subs = [
                 subscribe(session, key, msg, lambda m, fn=fn: self._put(fn, m))
                 for key, msg, fn in topics

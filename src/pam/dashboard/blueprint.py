@@ -1,0 +1,90 @@
+"""The dashboard's layout, readable at a glance, on the ``run`` timeline (days end to end).
+
+Left: the three camera views side by side (each labelled), the 3D desk below them, the arm's
+plots in tabs under it. Middle: the memory graph, large, over the memory text. Right: the
+decisions as lanes (one colour per task), the phase and the person, the decision log beside
+the task log, scene events, and the per-day scores that grow as the days end.
+"""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+CAMERAS = (("left_back", "Left back camera"), ("right_back", "Right back camera"), ("wrist", "Wrist camera"))  # fmt: skip
+
+
+def blueprint() -> rrb.Blueprint:
+    cameras = rrb.Horizontal(
+        *(rrb.Spatial2DView(origin=f"/camera/{view}", name=name) for view, name in CAMERAS)
+    )
+    arm_plots = rrb.Tabs(
+        rrb.TimeSeriesView(origin="/arm/joints/q", name="Joints q (rad)"),
+        rrb.TimeSeriesView(origin="/arm/joints/dq", name="Joints dq (rad/s)"),
+        rrb.TimeSeriesView(origin="/arm/joints/tau", name="Joint torques (N m)"),
+        rrb.TimeSeriesView(
+            origin="/arm", contents=["/arm/gripper_width", "/arm/estop"], name="Gripper, e-stop"
+        ),
+    )
+    left = rrb.Vertical(
+        cameras,
+        rrb.Spatial3DView(origin="/world", name="Desk, arm, person"),
+        arm_plots,
+        row_shares=[2, 3, 2],
+    )
+    memory = rrb.Vertical(
+        rrb.GraphView(origin="/memory/graph", name="Memory (FSM): current state, fired rule"),
+        rrb.TextDocumentView(origin="/memory/text", name="Memory (prompt), current state first"),
+        rrb.TextLogView(origin="/memory/version", name="Memory versions"),
+        row_shares=[5, 3, 1],
+    )
+    lanes = rrb.StateTimelineView(
+        origin="/",
+        contents=["/decisions/task", "/memory/phase", "/scene/person_state", "/arm/status"],
+        name="Decisions, phase, person, arm",
+    )
+    logs = rrb.Horizontal(
+        rrb.TextLogView(origin="/decisions", contents="/decisions", name="Decisions"),
+        rrb.Vertical(
+            rrb.TextLogView(origin="/tasks", name="Tasks"),
+            rrb.TextLogView(origin="/scene/events", name="Scene events"),
+        ),
+    )
+    scores = rrb.Horizontal(
+        rrb.TimeSeriesView(
+            origin="/metrics",
+            contents=["/metrics/precision", "/metrics/recall", "/metrics/f1"],
+            name="P / R / F1 per day",
+            axis_y=rrb.ScalarAxis(range=(0.0, 1.0)),
+        ),
+        rrb.TimeSeriesView(
+            origin="/metrics", contents="/metrics/first_fire_s", name="First-fire delay (s)"
+        ),
+    )
+    right = rrb.Vertical(
+        lanes,
+        rrb.Horizontal(
+            rrb.TextDocumentView(origin="/scene/person", name="Person and objects"),
+            rrb.TextLogView(origin="/run", name="Days"),
+            rrb.TextLogView(origin="/dashboard", name="Dashboard warnings"),
+        ),
+        logs,
+        scores,
+        row_shares=[2, 1, 4, 2],
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(left, memory, right, column_shares=[4, 3, 4]),
+        rrb.TimePanel(timeline="run", expanded=True),
+        collapse_panels=True,
+    )
+
+
+# The entities the panels above show (what a recording must hold for none to stay empty).
+PANEL_ENTITIES = (
+    *(f"camera/{view}" for view, _ in CAMERAS),
+    "world/desk", "world/storage", "world/trash", "world/person", "world/arm/ee",
+    "world/arm/trail", "world/objects/bowl",
+    "arm/joints/q", "arm/joints/dq", "arm/joints/tau", "arm/gripper_width", "arm/estop",
+    "memory/graph", "memory/text", "memory/version",
+    "decisions", "decisions/task", "memory/phase", "scene/person_state", "arm/status",
+    "tasks/dispatched", "tasks/outcomes", "scene/events", "scene/person", "run/days",
+)  # fmt: skip
