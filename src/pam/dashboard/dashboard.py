@@ -114,13 +114,17 @@ class Dashboard:
 
         key = MemoryKey(src.user, src.name)
         last = 0
+        said = None  # the last problem noted: a retry that meets it again says nothing
         while not stop.is_set():
             try:
                 with RemoteMemoryStore(src.address, token=src.token) as store:
                     for event in store.watch(key, after_version=last, stop=stop):
                         if isinstance(event, MemoryVersion):
-                            last = event.version
+                            last, said = event.version, None
                             self._put(self.logger.memory_version, event)
             except StoreError as exc:
-                self._put(self.logger.note, f"memory {src.address}: {exc}")
+                text = f"memory {src.address}: {exc}"
+                if text != said:
+                    said = text
+                    self._put(self.logger.note, text)
             stop.wait(RECONNECT_S)

@@ -124,6 +124,7 @@ class ArmView:
     def __init__(self, rec: rr.RecordingStream) -> None:
         self.rec = rec
         self._meshes_logged = False
+        self._fingers: tuple[float, bool] | None = None
 
     def links(self, q: Sequence[float], finger: float) -> None:
         """Pose every link by forward kinematics (rad; ``finger`` is each finger's travel, m)."""
@@ -176,8 +177,10 @@ class ArmView:
             rr.Transform3D(translation=list(xyz), quaternion=rr.Quaternion(xyzw=list(quat_xyzw))),
             rr.TransformAxes3D(axis_length=0.08),
         )
-        if not fingers:  # the links, fingers included, are drawn from the joints
+        # The fingers are the frame's children: sent again only when they open or close.
+        if not fingers or self._fingers == (round(width, 4), alarm):
             return
+        self._fingers = (round(width, 4), alarm)
         half = max(width, 0.0) / 2 + 0.005
         color = (220, 50, 50) if alarm else FINGER
         self.rec.log(
