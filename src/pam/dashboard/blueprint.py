@@ -8,9 +8,26 @@ the task log, scene events, and the per-day scores that grow as the days end.
 
 from __future__ import annotations
 
+import rerun as rr
 import rerun.blueprint as rrb
 
 CAMERAS = (("left_back", "Left back camera"), ("right_back", "Right back camera"), ("wrist", "Wrist camera"))  # fmt: skip
+
+
+def _window(before_s: float, after_s: float) -> rr.TimeRange:
+    """From ``before_s`` to ``after_s`` seconds around the time cursor."""
+    return rr.TimeRange(
+        start=rr.TimeRangeBoundary.cursor_relative(seconds=before_s),
+        end=rr.TimeRangeBoundary.cursor_relative(seconds=after_s),
+    )
+
+
+# The per-day scores are read across the whole run, not around the cursor.
+WHOLE_RUN = rrb.TimeAxis(
+    view_range=rr.TimeRange(
+        start=rr.TimeRangeBoundary.infinite(), end=rr.TimeRangeBoundary.infinite()
+    )
+)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -18,12 +35,12 @@ def blueprint() -> rrb.Blueprint:
         *(rrb.Spatial2DView(origin=f"/camera/{view}", name=name) for view, name in CAMERAS)
     )
     arm_plots = rrb.Tabs(
-        rrb.TimeSeriesView(origin="/arm/joints/q", name="Joints q (rad)"),
-        rrb.TimeSeriesView(origin="/arm/joints/dq", name="Joints dq (rad/s)"),
-        rrb.TimeSeriesView(origin="/arm/joints/tau", name="Joint torques (N m)"),
         rrb.TimeSeriesView(
             origin="/arm", contents=["/arm/gripper_width", "/arm/estop"], name="Gripper, e-stop"
         ),
+        rrb.TimeSeriesView(origin="/arm/joints/q", name="Joints q (rad)"),
+        rrb.TimeSeriesView(origin="/arm/joints/dq", name="Joints dq (rad/s)"),
+        rrb.TimeSeriesView(origin="/arm/joints/tau", name="Joint torques (N m)"),
     )
     left = rrb.Vertical(
         cameras,
@@ -40,7 +57,8 @@ def blueprint() -> rrb.Blueprint:
     lanes = rrb.StateTimelineView(
         origin="/",
         contents=["/decisions/task", "/memory/phase", "/scene/person_state", "/arm/status"],
-        name="Decisions, phase, person, arm",
+        name="Decisions, phase, person, arm (the last 5 min)",
+        time_view=rrb.TimeAxis(view_range=_window(-300.0, 15.0)),
     )
     logs = rrb.Horizontal(
         rrb.TextLogView(origin="/decisions", contents="/decisions", name="Decisions"),
@@ -55,9 +73,13 @@ def blueprint() -> rrb.Blueprint:
             contents=["/metrics/precision", "/metrics/recall", "/metrics/f1"],
             name="P / R / F1 per day",
             axis_y=rrb.ScalarAxis(range=(0.0, 1.0)),
+            axis_x=WHOLE_RUN,
         ),
         rrb.TimeSeriesView(
-            origin="/metrics", contents="/metrics/first_fire_s", name="First-fire delay (s)"
+            origin="/metrics",
+            contents="/metrics/first_fire_s",
+            name="First-fire delay (s)",
+            axis_x=WHOLE_RUN,
         ),
     )
     right = rrb.Vertical(
@@ -74,7 +96,9 @@ def blueprint() -> rrb.Blueprint:
     return rrb.Blueprint(
         rrb.Horizontal(left, memory, right, column_shares=[4, 3, 4]),
         rrb.TimePanel(timeline="run", expanded=True),
-        collapse_panels=True,
+        # Room for the panels; both side panels open again from the viewer's top bar.
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 
