@@ -60,7 +60,7 @@ def _s(value) -> float:
 
 
 def _record(
-    tmp_path: Path, codec_name: str = "h264", batcher: rr.ChunkBatcherConfig | None = None
+    tmp_path: Path, codec_name: str = "av1", batcher: rr.ChunkBatcherConfig | None = None
 ) -> tuple[Path, DashboardLogger]:
     """Three days of messages as the bus carries them, with a reflection after each day."""
     out = tmp_path / "dash.rrd"
@@ -290,3 +290,30 @@ def test_a_day_with_truth_is_scored_when_it_ends(tmp_path: Path) -> None:
     f1 = [r["Scalars:scalars"] for r in rows["/metrics/f1"] if r.get("run") is not None]
     assert f1 == [[pytest.approx(log.scores[1]["f1"])]]
     assert _s(rows["/metrics/precision"][-1]["run"]) == 40.0
+
+
+@pytest.mark.parametrize("codec_name", ["av1", "h264"])
+def test_each_view_is_a_stream_that_decodes_and_starts_each_day_on_a_keyframe(
+    tmp_path: Path, codec_name: str
+) -> None:
+    import av
+
+    out, _ = _record(tmp_path, codec_name=codec_name)
+    rows = _rows(out)
+    codec = next(r["VideoStream:codec"] for r in rows["/camera/left_back"] if r.get("VideoStream:codec"))  # fmt: skip
+    assert codec == [rr.VideoCodec.AV1.value if codec_name == "av1" else rr.VideoCodec.H264.value]
+    samples = sorted(
+        (r for r in rows["/camera/left_back"] if r.get("VideoStream:sample")),
+        key=lambda r: _s(r["run"]),
+    )
+    decoder = av.CodecContext.create("libdav1d" if codec_name == "av1" else "h264", "r")
+    frames = []
+    for r in samples:
+        frames += decoder.decode(av.Packet(bytes(r["VideoStream:sample"][0])))
+    frames += decoder.decode(None)
+    assert len(frames) == len(samples) == 83
+    assert (frames[0].width, frames[0].height) == (64, 48)  # the left half of 128 x 48
+    # The first frame of each day is a keyframe: a day seeks on its own.
+    for day in DAY_END_S:
+        first = next(i for i, r in enumerate(samples) if r["day"] == day)
+        assert frames[first].key_frame, day

@@ -16,7 +16,7 @@ def _run(args: argparse.Namespace) -> int:
     from pam.dashboard import rrd
     from pam.dashboard.blueprint import blueprint
     from pam.dashboard.dashboard import Dashboard, MemorySource
-    from pam.dashboard.video import h264_available
+    from pam.dashboard.video import video_available
 
     try:
         zcfg = zenoh_config_from_args(args)
@@ -28,8 +28,10 @@ def _run(args: argparse.Namespace) -> int:
         )
     if bool(args.memory) != bool(args.user):
         raise CliError("dashboard: --memory and --user go together")
-    if args.video == "h264" and not h264_available():
-        raise CliError("dashboard: --video h264 needs PyAV (pip install av), or use --video jpeg")
+    if args.video not in (None, "jpeg") and not video_available():
+        raise CliError(
+            f"dashboard: --video {args.video} needs PyAV (pip install av), or use --video jpeg"
+        )
     routine = None
     if args.routine:
         from pam.sim.routine import RoutineError, load_routine
@@ -107,9 +109,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--video",
-        choices=("h264", "jpeg"),
+        choices=("av1", "h264", "jpeg"),
         default=None,
-        help="camera views as H.264 streams (default when PyAV is installed) or JPEG frames",
+        help="camera views as AV1 (default when PyAV is installed) or H.264 streams, or JPEGs",
     )
     p.add_argument(
         "--no-optimize",

@@ -36,7 +36,7 @@ import rerun as rr
 from pam.dashboard import scene3d
 from pam.dashboard.graph import graph_archetypes
 from pam.dashboard.timeline import RunClock
-from pam.dashboard.video import CameraViews, decode_jpeg, h264_available, split_pair
+from pam.dashboard.video import CameraViews, decode_jpeg, split_pair, video_available
 from pam.memory.model import FsmMemory
 from pam.memory.render import render
 from pam.memory.store import MemoryVersion
@@ -71,7 +71,7 @@ class DashboardLogger:
     """Logs bus messages into ``rec``; ``counts`` says how many of each it received.
 
     ``routine`` (a shipped name or a path) gives the objects their shapes and colours and the
-    tasks their names; ``codec`` is ``"h264"`` or ``"jpeg"`` for the camera views;
+    tasks their names; ``codec`` is ``"av1"``, ``"h264"`` or ``"jpeg"`` for the camera views;
     ``frame_period_s`` is the least simulated time between two logged frames of a view.
     """
 
@@ -86,7 +86,7 @@ class DashboardLogger:
     ) -> None:
         self.rec = rec
         self.clock = RunClock()
-        self.views = CameraViews(rec, codec or ("h264" if h264_available() else "jpeg"))
+        self.views = CameraViews(rec, codec or ("av1" if video_available() else "jpeg"))
         self.arm_view = scene3d.ArmView(rec)
         self.frame_period_s = frame_period_s
         self.memory: MemoryVersion | None = None

@@ -1,10 +1,12 @@
-"""Camera views for the dashboard: H.264 video streams (or JPEGs), one entity per view.
+"""Camera views for the dashboard: AV1 or H.264 video streams (or JPEGs), one entity per view.
 
 The 1 fps feed is one side-by-side JPEG (``back_pair``: left_back | right_back). The
 dashboard splits it into its two views so that each gets its own labelled panel, and encodes
-each view as an H.264 stream (rerun's ``VideoStream``): the desk barely changes from one
-second to the next, so a five-day run at 320x240 takes a few MiB instead of the JPEGs' tens.
-Without PyAV (or with ``codec="jpeg"``) each view is logged as a JPEG, as before.
+each view as a video stream (rerun's ``VideoStream``): the desk barely changes from one
+second to the next, so a five-day run at 320x240 takes well under a MiB of video instead of
+the JPEGs' tens. AV1 is the default: rerun's viewers decode it themselves (H.264 needs
+ffmpeg beside the native viewer). Without PyAV (or with ``codec="jpeg"``) each view is
+logged as a JPEG, as before.
 """
 
 from __future__ import annotations
@@ -16,7 +18,17 @@ import numpy as np
 import rerun as rr
 
 KEYFRAME_EVERY = 30  # frames: seeking decodes at most this many (30 s of the 1 fps feed)
-CRF = 30  # x264 constant quality; 30 keeps the objects and the person legible at 320x240
+# Encoder and options per codec: real-time modes with no look-ahead and no B-frames, so each
+# frame put in comes out as one packet at once. The qualities keep the objects and the
+# person legible at 320x240.
+ENCODERS = {
+    "av1": (
+        "libaom-av1",
+        {"usage": "realtime", "cpu-used": "8", "lag-in-frames": "0", "crf": "38"},
+    ),
+    "h264": ("libx264", {"preset": "veryfast", "tune": "zerolatency", "crf": "30"}),
+}
+CODECS = (*ENCODERS, "jpeg")
 
 
 def split_pair(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -44,7 +56,8 @@ def encode_jpeg(rgb: np.ndarray, quality: int = 80) -> bytes:
     return buf.tobytes()
 
 
-def h264_available() -> bool:
+def video_available() -> bool:
+    """Whether PyAV (the video encoders) is installed."""
     try:
         import av  # noqa: F401
     except ImportError:
@@ -52,21 +65,22 @@ def h264_available() -> bool:
     return True
 
 
-class _H264:
-    """One view's x264 encoder: no B-frames and zero latency, so every frame put in comes
-    out as one packet, in order, before the next one goes in."""
+class _Encoder:
+    """One view's encoder (``codec`` a key of ``ENCODERS``): every frame put in comes out as
+    one packet, in order, before the next one goes in."""
 
-    def __init__(self, width: int, height: int) -> None:
+    def __init__(self, codec: str, width: int, height: int) -> None:
         import av
 
+        name, options = ENCODERS[codec]
         self.size = (width, height)
-        self.ctx = av.CodecContext.create("libx264", "w")
+        self.ctx = av.CodecContext.create(name, "w")
         self.ctx.width, self.ctx.height = width, height
         self.ctx.pix_fmt = "yuv420p"
         self.ctx.time_base = Fraction(1, 1000)
         self.ctx.gop_size = KEYFRAME_EVERY
         self.ctx.max_b_frames = 0
-        self.ctx.options = {"preset": "veryfast", "tune": "zerolatency", "crf": str(CRF)}
+        self.ctx.options = dict(options)
         self.pts = 0
 
     def encode(self, rgb: np.ndarray, keyframe: bool) -> list[bytes]:
@@ -81,17 +95,18 @@ class _H264:
 
 
 class CameraViews:
-    """Logs RGB views to ``camera/<view>``; ``log_at(run_s)`` sets the time of each sample.
+    """Logs RGB views to ``camera/<view>``; ``set_time`` sets the time of each sample.
 
-    ``codec`` is ``"h264"`` (a VideoStream per view) or ``"jpeg"`` (EncodedImage per frame).
-    A new day starts each view on a keyframe, so every day can be seeked into on its own.
+    ``codec`` is ``"av1"`` or ``"h264"`` (a VideoStream per view) or ``"jpeg"`` (an
+    EncodedImage per frame). A new day starts each view on a keyframe, so every day can be
+    seeked into on its own.
     """
 
-    def __init__(self, rec: rr.RecordingStream, codec: str = "h264") -> None:
-        if codec not in ("h264", "jpeg"):
-            raise ValueError(f"codec must be 'h264' or 'jpeg', got {codec!r}")
+    def __init__(self, rec: rr.RecordingStream, codec: str = "av1") -> None:
+        if codec not in CODECS:
+            raise ValueError(f"codec must be one of {', '.join(CODECS)}, got {codec!r}")
         self.rec, self.codec = rec, codec
-        self._enc: dict[str, _H264] = {}
+        self._enc: dict[str, _Encoder] = {}
         self._day: dict[str, int] = {}
 
     def log(self, view: str, rgb: np.ndarray, day: int, set_time: Callable[[], None]) -> int:
@@ -106,8 +121,9 @@ class CameraViews:
         rgb = rgb[: h - h % 2, : w - w % 2]  # yuv420p needs even sizes
         enc = self._enc.get(view)
         if enc is None or enc.size != (rgb.shape[1], rgb.shape[0]):
-            enc = self._enc[view] = _H264(rgb.shape[1], rgb.shape[0])
-            self.rec.log(path, rr.VideoStream(codec=rr.VideoCodec.H264), static=True)
+            enc = self._enc[view] = _Encoder(self.codec, rgb.shape[1], rgb.shape[0])
+            codec = rr.VideoCodec.AV1 if self.codec == "av1" else rr.VideoCodec.H264
+            self.rec.log(path, rr.VideoStream(codec=codec), static=True)
         keyframe = self._day.get(view) != day
         self._day[view] = day
         n = 0
