@@ -13,8 +13,11 @@ from __future__ import annotations
 import argparse
 import asyncio
 import base64
+import contextlib
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -83,7 +86,11 @@ def main() -> int:
     web, grpc, devtools = free_port(), free_port(), free_port()
     rerun = [sys.executable, "-m", "rerun", "--serve-web", str(args.rrd)]
     rerun += ["--web-viewer-port", str(web), "--port", str(grpc), "--renderer", "webgl"]
-    server = subprocess.Popen(rerun, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # Own process groups: `python -m rerun` runs the rerun binary as a child, and Chromium
+    # forks its renderers; stopping the group stops them all.
+    server = subprocess.Popen(
+        rerun, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     browser = None
     try:
         wait_http(f"http://127.0.0.1:{web}/", 60)
@@ -94,7 +101,7 @@ def main() -> int:
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
                 f"--window-size={width},{height}", f"--remote-debugging-port={devtools}", url,
             ],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         )  # fmt: skip
         wait_http(f"http://127.0.0.1:{devtools}/json/version", 60)
         pages = [t for t in httpx.get(f"http://127.0.0.1:{devtools}/json").json() if t["type"] == "page"]  # fmt: skip
@@ -103,7 +110,8 @@ def main() -> int:
     finally:
         for proc in (browser, server):
             if proc is not None:
-                proc.terminate()
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGTERM)
                 proc.wait(10)
     print(f"screenshot: {args.png} ({args.png.stat().st_size} bytes)")
     return 0
