@@ -78,9 +78,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the rerun dashboard: camera, memory graph, decisions, tasks, the arm",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.fill(
-            "Subscribe to the feed, scene events and state, decisions and the arm state on the "
-            "Zenoh bus, follow a memory on the memory service, and log them to rerun: saved as "
-            ".rrd, served over gRPC for a viewer, or in a spawned native viewer. Runs until "
+            "Subscribe to the feed, scene events and state, decisions, the arm state and the "
+            "day ends on the Zenoh bus, follow a memory on the memory service, and log them to "
+            "rerun on one timeline, run (the days end to end): saved as .rrd (compacted when the "
+            "run ends), served over gRPC for a viewer, or in a spawned native viewer. A day that "
+            "ends with robot_sim's day folder (truth/ in it) is scored. Runs until "
             "SIGTERM/Ctrl-C or --max-seconds."
         ),
         epilog="examples:\n"
