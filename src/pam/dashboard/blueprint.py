@@ -49,7 +49,17 @@ def blueprint() -> rrb.Blueprint:
         row_shares=[2, 3, 2],
     )
     memory = rrb.Vertical(
-        rrb.GraphView(origin="/memory/graph", name="Memory (FSM): current state, fired rule"),
+        rrb.GraphView(
+            origin="/memory/graph",
+            name="Memory (FSM): current state, fired rule",
+            # The nodes keep the positions they are logged with (states on a circle, stable
+            # across versions, labels at the edges' midpoints): no force layout moves them.
+            force_link=rrb.archetypes.ForceLink(enabled=False),
+            force_many_body=rrb.archetypes.ForceManyBody(enabled=False),
+            force_position=rrb.archetypes.ForcePosition(enabled=False),
+            force_collision_radius=rrb.archetypes.ForceCollisionRadius(enabled=False),
+            force_center=rrb.archetypes.ForceCenter(enabled=False),
+        ),
         rrb.TextDocumentView(origin="/memory/text", name="Memory (prompt), current state first"),
         rrb.TextLogView(origin="/memory/version", name="Memory versions"),
         row_shares=[5, 3, 1],
