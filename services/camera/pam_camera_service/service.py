@@ -4,6 +4,10 @@ Every input (raw frames, scene events, DayEnd) goes through one queue to one wor
 so the recorder sees them in arrival order (a day is finalised after its last frame) and no
 Zenoh callback does more than an append. Raw frames are dropped, and counted, when the
 worker falls more than ``MAX_BACKLOG`` items behind; events and DayEnd never are.
+
+With frames from the bus it is a lockstep participant (``pam.bus.lockstep``): a lockstep
+tick joins the same queue behind the frames robot_sim published before it, and the worker
+acks it once it got there, i.e. after the feed frames those made were published.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from google.protobuf.message import Message
 
 from pam.bus import keys
 from pam.bus.keys import CAMERA_DAY_RECORDED, SIM_EVENTS
+from pam.bus.lockstep import Participant
 from pam.bus.service import declare_health
 from pam.bus.session import decode, open_session, publish, subscribe
 from pam.memory.catalog import TaskCatalog, builtin_catalog
@@ -61,6 +66,7 @@ class CameraService:
         self.dropped = 0
         self.caught_up = 0  # events recovered from robot_sim's history
         self._history_days: set[int] = set()
+        self.lockstep: Participant | None = None
 
     def _put(self, msg: Message) -> None:
         droppable = isinstance(msg, perception_pb2.Frame | perception_pb2.SceneState)
@@ -104,6 +110,8 @@ class CameraService:
                         )
                     )
             source = self._start_source(session)
+            if cfg.source.kind == "zenoh":  # robot_sim's ticks wait for this camera's frames
+                self.lockstep = Participant(session, robot, "camera", on_release=self.inbox.put)
             # Declared last, so that a peer that sees the token also sees the subscriptions.
             token = declare_health(session, robot, "camera")
             print(
@@ -115,6 +123,8 @@ class CameraService:
                 self._work(source)
             finally:
                 self.stop.set()
+                if self.lockstep is not None:
+                    self.lockstep.close()
                 if source is not None:
                     source.join(timeout=5)
                 for sub in subs:
@@ -173,6 +183,8 @@ class CameraService:
                     self.recorder.state(msg)
             elif isinstance(msg, decision_pb2.DayEnd):
                 self._day_end(msg)
+            elif isinstance(msg, common_pb2.ClockTick) and self.lockstep is not None:
+                self.lockstep.ack(msg)  # every frame published before the tick is forwarded
 
     def _catch_up(self, day: int) -> None:
         """Once per day and run, fetch the events published before this process listened.

@@ -47,6 +47,7 @@ class ExecutorServer(GrpcServer):
         self._owns_executor = executor is None
         self.scene: Tabletop | None = None
         self._zenoh = None
+        self._lockstep = None
         if executor is None and config.world == "robot_sim":
             executor = self._robot_sim_executor(config)
         if executor is None:
@@ -69,27 +70,39 @@ class ExecutorServer(GrpcServer):
         self._listen(server, config.addr, config.grace_s)
 
     def _robot_sim_executor(self, config: ExecutorServiceConfig) -> Executor:
-        """An executor whose world and arm are robot_sim's, over Zenoh."""
+        """An executor whose world and arm are robot_sim's, over Zenoh; a lockstep
+        participant after the predictor (a dispatch of a tick is in once the predictor acked
+        it), done with a tick when idle or when its arm waits for a later time."""
+        from pam.bus.clock import RemoteClock
+        from pam.bus.lockstep import Participant
         from pam.bus.session import open_session
         from pam.executor.robot_sim import RobotSimRuntime, RobotSimWorld, sim_policy_factory
 
         self._zenoh = open_session(config.zenoh)
         session = self._zenoh.__enter__()
         world = RobotSimWorld(session, config.robot)
-        runtime = RobotSimRuntime(session, config.robot, world)
-        return Executor(
+        clock = RemoteClock()
+        runtime = RobotSimRuntime(session, config.robot, world, clock=clock)
+        executor = Executor(
             builtin_catalog(config.scenario),
             world,
             runtime,
             sim_policy_factory,
             ExecutorConfig(max_task_time=config.max_task_time),
         )
+        self._lockstep = Participant(session, config.robot, "executor", clock, after=("predictor",),
+                                     ready=lambda tick: executor.idle or clock.waiting_past(tick.now.t_s))  # fmt: skip
+        return executor
 
     def _end_streams(self) -> None:
+        if self._lockstep is not None:  # a task waiting for a tick that will not come ends
+            self._lockstep.clock.halt()
         if self._owns_executor:
             self.executor.close()  # cancels the running task, ends every WatchTasks stream
 
     def _release(self) -> None:
+        if self._lockstep is not None:
+            self._lockstep.close()
         if self.scene is not None:
             self.scene.close()
         if self._zenoh is not None:

@@ -27,6 +27,7 @@ def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
         unhealthy_after=args.unhealthy_after,
         max_ticks=args.max_ticks,
         gate=args.gate,
+        tick_delay_s=args.tick_delay,
         zenoh=zenoh_config_from_args(args),
     )
 
@@ -89,6 +90,8 @@ def register(services: argparse._SubParsersAction) -> None:
         help="ask the backend only on ticks that bring something new (pam.predictor.gate)",
     )
     p.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks (tests)")
+    # Test-only (hidden): a slow backend stand-in for the lockstep tests.
+    p.add_argument("--tick-delay", type=float, default=0.0, help=argparse.SUPPRESS)
     add_zenoh_arguments(p)
     p.set_defaults(
         func=serving(

@@ -12,6 +12,12 @@ when the backend is slower than the clock, goes on to the newest due tick and sk
 stale ones (``LatestTick``); each decision carries how many it skipped (``dropped_ticks``)
 and when it was made (``decided_at_s``), and the log says so. A VLM call is bounded by
 ``vlm_deadline_s`` however the server answers.
+
+Lockstep (``pam.bus.lockstep``): it is a participant that reads the camera's feed, so a
+tick reaches it once the camera acked it (the tick's frames are in); time holds at the tick,
+every due second is decided (none skipped: robot_sim waits), and then it acks. The
+cadence is the simulated time's whole seconds either way, so a lockstep day decides the same
+windows at any speed.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import time
 
 from pam.bus import keys
 from pam.bus.clock import RemoteClock
+from pam.bus.lockstep import Participant
 from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish, subscribe
 from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
@@ -34,6 +41,8 @@ from pam.v1 import common_pb2, decision_pb2, perception_pb2
 from pam_predictor_service.config import PredictorServiceConfig
 
 log = logging.getLogger("pam.predictor")
+# A tick's time plus this reaches the whole second it stands for (3 x 0.1 s is 0.30000000000000004).
+TICK_EPS_S = 1e-6
 
 
 class PredictorService:
@@ -50,6 +59,7 @@ class PredictorService:
         self.schedule = LatestTick()
         self._day = 0
         self._day_ticks = 0
+        self._started = None  # the lockstep tick (seq 0) the current day started at
         self._warned_at = -1e9  # when the last "behind the clock" warning was logged (wall)
         self._token = None  # the liveliness token while healthy
         self.predictor = self._make_predictor()
@@ -95,7 +105,7 @@ class PredictorService:
                     self.predictor.set_memory(event.memory)
                     after = event.info.version
                     self.memory_version = f"{key.user}/{key.name}@{after}"
-                    log.info("memory %s", self.memory_version)
+                    print(f"predictor follows memory {self.memory_version}", flush=True)
             except NotFound:
                 pass  # not written yet: zero-shot until the reflector writes one
             except StoreError as exc:
@@ -171,7 +181,6 @@ class PredictorService:
         executor = self._executor()
         with open_session(c.zenoh) as session:
             subs = [
-                subscribe(session, keys.CLOCK.key(robot), common_pb2.ClockTick, self.clock.on_tick),
                 subscribe(
                     session, keys.SCENE_EVENTS.key(robot), perception_pb2.SceneEvent, self._on_event
                 ),
@@ -203,6 +212,8 @@ class PredictorService:
                 )
             for t in threads:
                 t.start()
+            # The clock's ticks come through the lockstep participant (as they are when free running).
+            self.lockstep = Participant(session, robot, "predictor", self.clock, after=("camera",))
             self._token = declare_health(session, robot, "predictor")
             print(
                 f"predictor service running for robot {robot!r} ({c.backend} backend)", flush=True
@@ -210,6 +221,7 @@ class PredictorService:
             try:
                 self._tick_loop(loop, session)
             finally:
+                self.lockstep.close()
                 if self._token is not None:
                     self._token.undeclare()
                 for s in subs:
@@ -228,18 +240,27 @@ class PredictorService:
         while not self.stop.is_set():
             if not self.clock.wait_synced(0.1):
                 continue
+            held = self.lockstep.pending()  # a lockstep tick to finish, or None
             day, now = self.clock.day, self.clock.now()
-            if day != self._day:  # a new day: start over
+            if held is not None:
+                day, now = held.now.day, held.now.t_s
+            restart = held is not None and held.seq == 0 and held is not self._started
+            if day != self._day or restart:  # a new day (or robot_sim played it again)
+                self._started = held
                 self._day_summary()
                 self._day, self._day_ticks = day, 0
                 self.schedule.start(now)
                 self.predictor.reset()
                 self.inputs.clear()
-            due = self.schedule.due(now)
+            due = self.schedule.due(now + TICK_EPS_S)
             if due is None:
-                time.sleep(0.005)
+                if held is not None:
+                    self.lockstep.ack(held)  # every second due by this tick is decided
+                self.lockstep.wait_pending(0.005)
                 continue
             t, skipped = due
+            if self.config.tick_delay_s:
+                time.sleep(self.config.tick_delay_s)
             if skipped:
                 self._behind(t, skipped)
             loop.tick(t, dropped_ticks=skipped)

@@ -33,6 +33,9 @@ def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
         perception=args.perception,
         captions=args.captions,
         caption_only=args.caption_only,
+        lockstep=args.lockstep,
+        lockstep_expect=tuple(n for n in (args.lockstep_expect or "").split(",") if n),
+        lockstep_timeout=args.lockstep_timeout,
     )
 
 
@@ -53,13 +56,17 @@ def register(services: argparse._SubParsersAction) -> None:
             "Play DeskSim days of ROUTINE at RATE times real time and publish them on the "
             "Zenoh bus: scene events, scene state and arm state per tick, left_back/right_back "
             "renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
+            "With --lockstep the clock ticks once per simulation tick and the next tick waits "
+            "until every lockstep participant (pam/<robot>/lockstep/*: camera, predictor, "
+            "executor) acked the last one: the same seed gives the same day at any load. "
             "Answers pick-and-place requests on pam/<robot>/sim/pick_place. Declares the "
             "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM. "
             + HEADLESS_HELP
         ),
         epilog="examples:\n"
         "  pam serve robot_sim --routine scenario_a --day 1 --rate 10 --render 320x240\n"
-        "  pam serve robot_sim --rate max --max-steps 600 --zenoh-listen tcp/127.0.0.1:7448",
+        "  pam serve robot_sim --rate max --max-steps 600 --zenoh-listen tcp/127.0.0.1:7448\n"
+        "  pam serve robot_sim --rate max --lockstep --lockstep-expect camera,predictor,executor",
     )
     p.add_argument("--routine", default="scenario_a", metavar="NAME|FILE", help="routine")
     p.add_argument("--day", type=int, default=1, metavar="N", help="first day (1-based)")
@@ -98,6 +105,25 @@ def register(services: argparse._SubParsersAction) -> None:
     p.add_argument("--max-steps", type=int, metavar="N", help="stop after N ticks in all")
     p.add_argument("--out", metavar="DIR", help="write each day's ground truth folder here")
     p.add_argument("--hold", action="store_true", help="after the last day, stay up until SIGTERM")
+    p.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="advance a tick only when every lockstep participant acked the last one "
+        "(reproducible days; --rate caps the speed); default: the free-running clock",
+    )
+    p.add_argument(
+        "--lockstep-expect",
+        metavar="NAME[,NAME]",
+        help="with --lockstep: wait for these participants to join before the first tick",
+    )
+    p.add_argument(
+        "--lockstep-timeout",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="with --lockstep: go on without a participant silent this long on one tick "
+        "(logged; default %(default)s)",
+    )
     add_zenoh_arguments(p)
     p.set_defaults(
         func=serving(

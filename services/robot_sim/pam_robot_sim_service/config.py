@@ -67,6 +67,14 @@ class RobotSimConfig:
     # events carry their structured fields (False: text only, as a plain captioner).
     captions: str = "default"
     caption_only: bool = False
+    # Lockstep (``pam.bus.lockstep``): a tick only once every participant (camera,
+    # predictor, executor) acked the last one, so a seed gives the same day at any load;
+    # ``rate`` then caps the speed. False: the free-running clock (real time).
+    lockstep: bool = False
+    # Participants to wait for before a day's first tick (a stack started together).
+    lockstep_expect: tuple[str, ...] = ()
+    # Wall seconds one tick waits for a silent participant before going on without it.
+    lockstep_timeout: float = 60.0
 
     def __post_init__(self) -> None:
         if self.day < 1:
@@ -93,5 +101,14 @@ class RobotSimConfig:
             raise ValueError(
                 f"perception must be one of {sorted(PERCEPTION_PRESETS)}, got {self.perception!r}"
             )
+        if not (math.isfinite(self.lockstep_timeout) and 0 < self.lockstep_timeout <= 3600):
+            raise ValueError(
+                f"lockstep_timeout must be in (0, 3600] s, got {self.lockstep_timeout}"
+            )
+        for name in self.lockstep_expect:
+            if not name or "/" in name or "*" in name:
+                raise ValueError(f"lockstep participant must be a plain name, got {name!r}")
+        if self.lockstep_expect and not self.lockstep:
+            raise ValueError("lockstep_expect needs lockstep (--lockstep)")
         if not self.robot or "/" in self.robot or "*" in self.robot:
             raise ValueError(f"robot must be a plain name (no '/' or '*'), got {self.robot!r}")

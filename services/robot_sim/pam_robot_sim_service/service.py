@@ -3,7 +3,9 @@
 What goes on the bus is what a camera-based perception module would publish: per tick
 (1 / tick_hz simulated seconds) the perceived scene events and the tracker's scene state
 (both with the configured perception noise), and the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
-the ClockTick (robot_sim owns time for simulated days); at the end of each day a DayEnd.
+the ClockTick (robot_sim owns time for simulated days), or with ``lockstep`` one ClockTick per
+tick, the next only once every participant acked it (``pam.bus.lockstep``); at the end of
+each day a DayEnd.
 Pick-and-place requests (``keys.SIM_PICK_PLACE``) and event-history queries
 (``keys.SIM_EVENTS``) are queued by the Zenoh callback
 and answered by the simulation loop between ticks, so the DeskSim is only touched by one
@@ -24,6 +26,7 @@ import zenoh
 
 from pam.bus import keys
 from pam.bus.keys import SIM_EVENTS, SIM_PICK_PLACE
+from pam.bus.lockstep import Coordinator
 from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish
 from pam.day import DayWriter
@@ -61,6 +64,7 @@ class RobotSimService:
         self.steps = 0
         self._requests: queue.SimpleQueue[zenoh.Query] = queue.SimpleQueue()
         self._sim: DeskSim | None = None
+        self._lockstep: Coordinator | None = None
 
     # -- the run loop -----------------------------------------------------------------
 
@@ -77,14 +81,21 @@ class RobotSimService:
                 encoding=keys.encoding_of(keys.SCENE_EVENTS.message),
                 congestion_control=zenoh.CongestionControl.BLOCK,  # events are never dropped
             )
+            if cfg.lockstep:
+                self._lockstep = Coordinator(
+                    session, cfg.robot, expect=cfg.lockstep_expect, timeout_s=cfg.lockstep_timeout
+                )
             # Declared last: a peer that sees the token also sees the queryables.
             token = declare_health(session, cfg.robot, "robot_sim")
             print(
                 f"robot_sim playing {self.routine.name} day {cfg.day}..{cfg.day + cfg.days - 1}"
-                f" on pam/{cfg.robot} (rate {cfg.rate or 'max'})",
+                f" on pam/{cfg.robot} (rate {cfg.rate or 'max'}"
+                f"{', lockstep' if cfg.lockstep else ''})",
                 flush=True,
             )
             try:
+                if self._lockstep is not None:
+                    self._lockstep.join(self.stop, cfg.lockstep_timeout)
                 for day in range(cfg.day, cfg.day + cfg.days):
                     if self.stop.is_set() or self._out_of_steps():
                         break
@@ -99,6 +110,8 @@ class RobotSimService:
                 history.undeclare()
                 self._pub_events.undeclare()
                 token.undeclare()
+                if self._lockstep is not None:
+                    self._lockstep.close()
         return 0
 
     def _out_of_steps(self) -> bool:
@@ -119,6 +132,8 @@ class RobotSimService:
         next_clock = wall0
         next_frame = 0
         ticks = 0
+        if self._lockstep is not None:  # the day's start: everyone at t=0 before the first step
+            self._clock(day, sim.time, wall0, wall0, running=True)
         try:
             while not sim.done and not self.stop.is_set() and not self._out_of_steps():
                 t = sim.time
@@ -142,7 +157,9 @@ class RobotSimService:
                 ticks += 1
                 self.steps += 1
                 now = time.monotonic()
-                if now >= next_clock:
+                if self._lockstep is not None:  # every tick, with the time after its step
+                    self._clock(day, sim.time, wall0, now, running=True)
+                elif now >= next_clock:
                     self._clock(day, t, wall0, now, running=True)
                     next_clock = now + CLOCK_PERIOD_S
                 if cfg.rate > 0:
@@ -160,10 +177,20 @@ class RobotSimService:
             decision_pb2.DayEnd(time=end, recording_dir=str(recording or "")),
         )
         print(f"robot_sim day {day} ended at t={result.end_time:.1f}s ({ticks} ticks)", flush=True)
+        if self._lockstep is not None:
+            print(f"robot_sim day {day}: {time.monotonic() - wall0:.1f} s wall, "
+                  f"{self._lockstep.waited_s:.1f} s of it waiting for "
+                  f"{', '.join(self._lockstep.participants) or 'no participant'}", flush=True)  # fmt: skip
+            self._lockstep.waited_s = 0.0
         self._sim = None
 
     def _clock(self, day: int, t: float, wall0: float, now: float, *, running: bool) -> None:
         rate = self.config.rate or (t / (now - wall0) if now > wall0 else 1.0)
+        if self._lockstep is not None:
+            self._lockstep.tick(
+                day, t, running=running, rate=rate, poll=self._answer_requests, stop=self.stop
+            )
+            return
         publish(
             self.session,
             keys.CLOCK.key(self.config.robot),

@@ -97,7 +97,15 @@ CLOCK = Topic(
     common_pb2.ClockTick,
     publisher="whoever owns time (robot_sim for simulated days, camera for wall time)",
     subscribers="every service",
-    rate="10 Hz",
+    rate="10 Hz of wall time; in lockstep once per simulation tick, after every ack",
+)
+LOCKSTEP_ACK = Topic(
+    "pam/{robot}/lockstep/{participant}",
+    common_pb2.LockstepAck,
+    publisher="each lockstep participant (camera, predictor, executor), on its own key; the"
+    " same key is its liveliness token (it takes part while the token lives)",
+    subscribers="robot_sim (waits for every live participant), downstream participants",
+    rate="once per lockstep tick",
 )
 
 ALL_TOPICS: tuple[Topic, ...] = (
@@ -111,6 +119,7 @@ ALL_TOPICS: tuple[Topic, ...] = (
     DECISION,
     DAY_END,
     CLOCK,
+    LOCKSTEP_ACK,
 )
 
 
@@ -181,6 +190,15 @@ def health_key(robot: str, service: str) -> str:
 
 def health_pattern(robot: str) -> str:
     return f"pam/{robot}/health/*"
+
+
+def lockstep_key(robot: str, participant: str) -> str:
+    """A lockstep participant's liveliness token and ack key: pam/<robot>/lockstep/<name>."""
+    return LOCKSTEP_ACK.key(robot, participant=participant)
+
+
+def lockstep_pattern(robot: str) -> str:
+    return LOCKSTEP_ACK.key(robot, participant="*")
 
 
 def encoding_of(message: type[Message]) -> str:

@@ -21,16 +21,29 @@ def register(sub: argparse._SubParsersAction) -> None:
         "one router, a SQLite memory service, the executor acting on the simulated desk, the "
         "camera recording each day, the predictor, the reflector and a rerun dashboard) for "
         "--days days of Scenario A: the robot watches, assists, reflects each night and improves. "
+        "robot_sim runs in lockstep with the camera, predictor and executor (each tick waits for "
+        "them: the same days and F1 on any machine; --free-running for the real-time clock). "
         "Part 2 runs `pam eval` on Scenarios A and B and the A->B / B->A transfer, and writes the "
         "report with the paper's figures. " + HEADLESS_HELP,
-        epilog="example: pam demo --out runs/demo\n         pam demo --skip-eval --days 2 --rate 40",
+        epilog="example: pam demo --out runs/demo\n         pam demo --skip-eval --days 2 --free-running --rate 40",
     )
     p.add_argument(
         "--out", type=Path, default=Path("runs/demo"), help="output folder (default %(default)s)"
     )
     p.add_argument("--days", type=int, default=5, help="days of the live stack (default 5)")
     p.add_argument(
-        "--rate", type=float, default=20.0, help="simulated seconds per wall second (default 20)"
+        "--rate",
+        type=float,
+        help="simulated seconds per wall second, 0 = as fast as the services allow (default: 0 "
+        "in lockstep, 20 with --free-running)",
+    )
+    p.add_argument(
+        "--free-running",
+        action="store_true",
+        help="the free-running clock (robot_sim at --rate whatever the services do; a slow "
+        "service skips ticks, so days differ with the load) instead of the default lockstep, "
+        "where robot_sim waits at every tick for the camera, predictor and executor and one "
+        "seed gives the same days on any machine",
     )
     p.add_argument("--skip-stack", action="store_true", help="only the evaluation")
     p.add_argument("--skip-eval", action="store_true", help="only the live stack")
@@ -68,8 +81,11 @@ def run(args: argparse.Namespace) -> int:
         from pam.demo.stack import DemoConfig
         from pam.demo.stack import run as run_stack
 
+        rate = args.rate if args.rate is not None else (20.0 if args.free_running else 0.0)
+        pace = f"{rate:g}x real time" if rate else "full speed"
+        clock = "free-running clock" if args.free_running else "lockstep"
         print(
-            f"== Part 1: the live stack, {args.days} days of scenario_a at {args.rate:g}x real time",
+            f"== Part 1: the live stack, {args.days} days of scenario_a ({clock}, {pace})",
             flush=True,
         )
         t0 = time.monotonic()
@@ -78,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
                 DemoConfig(
                     out=out / "stack",
                     days=args.days,
-                    rate=args.rate,
+                    rate=rate,
+                    lockstep=not args.free_running,
                     perception=args.perception,
                     backend="vlm" if args.vlm_url else "embedded",
                     vlm_url=args.vlm_url or DemoConfig.vlm_url,

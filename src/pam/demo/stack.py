@@ -6,6 +6,10 @@ each day), predictor (embedded backend, or vlm, following the memory), reflector
 recording), and robot_sim, started once per day. Day 1 starts with no memory (zero-shot); the
 reflector writes one after each day and the predictor follows it. After each day the demo
 scores the predictor's decisions against that day's labels and prints the row.
+
+In lockstep (the default) robot_sim waits at every tick for the camera, the predictor and
+the executor (``pam.bus.lockstep``), and each day starts only once the predictor follows the
+newest memory version, so the same seed gives the same days on any machine at any load.
 """
 
 from __future__ import annotations
@@ -25,12 +29,18 @@ from pam.memory.catalog import NO_ACT
 from pam.memory.store import MemoryKey, NotFound
 from pam.v1 import decision_pb2
 
+# The services robot_sim waits for in lockstep (each declares pam/<robot>/lockstep/<name>).
+LOCKSTEP_PARTICIPANTS = ("camera", "predictor", "executor")
+
 
 @dataclass(frozen=True)
 class DemoConfig:
     out: Path
     days: int = 5
-    rate: float = 20.0  # simulated seconds per wall second
+    rate: float = 20.0  # simulated seconds per wall second (0: as fast as possible)
+    # robot_sim waits for the camera, predictor and executor at every tick (reproducible days);
+    # False: the free-running clock, where a slow service skips ticks instead.
+    lockstep: bool = True
     routine: str = "scenario_a"
     seed: int = 0
     user: str = "demo"
@@ -187,11 +197,24 @@ class Stack:
             args += ["--render", c.render]
         if c.max_steps:
             args += ["--max-steps", str(c.max_steps)]
+        if c.lockstep:
+            args += ["--lockstep", "--lockstep-expect", ",".join(LOCKSTEP_PARTICIPANTS)]
         sim = Proc(f"robot_sim_day{d}", pam_cmd(*args), self.logs / f"robot_sim_day{d}.log").start()
         rc = sim.popen.wait(timeout=timeout)
         if rc != 0:
             raise RuntimeError(f"robot_sim exited with {rc} on day {d}; see {sim.log}")
         return c.out / "days" / f"day_{d:02d}"
+
+    def wait_memory(self, version: int, timeout: float = 60.0) -> bool:
+        """Wait until the predictor follows memory ``version`` (its log says so)."""
+        line = f"predictor follows memory {self.cfg.user}/{self.cfg.name}@{version}\n"
+        log = self.proc("predictor").log
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if line in log.read_text(errors="replace"):
+                return True
+            time.sleep(0.05)
+        return False
 
     def stop(self) -> dict[str, int | None]:
         return {p.name: p.stop() for p in reversed(self.procs)}
@@ -207,6 +230,15 @@ def _wait_version(store, key: MemoryKey, reason: str, timeout: float) -> bool:
             pass
         time.sleep(0.1)
     return False
+
+
+def _follow_newest(stack: Stack, store, key: MemoryKey) -> None:
+    try:
+        version = store.get(key).info.version
+    except NotFound:
+        return  # zero-shot
+    if not stack.wait_memory(version):
+        raise RuntimeError(f"the predictor did not load memory version {version} within 60 s")
 
 
 def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
@@ -230,6 +262,8 @@ def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
             sub = subscribe(session, keys.DECISION.key("demo"), decision_pb2.Decision, log.add)
             for d in range(1, cfg.days + 1):
                 t0 = time.monotonic()
+                if cfg.lockstep:  # the day starts with the predictor on the newest memory
+                    _follow_newest(stack, store, key)
                 stack.run_day(d)
                 reflected = _wait_version(store, key, f"reflection after day {d}", timeout=120)
                 row = {

@@ -127,6 +127,12 @@ class Executor:
         return sub
 
     # --- local extras ---------------------------------------------------------------------
+    @property
+    def idle(self) -> bool:
+        """No task accepted and unfinished (a lockstep participant is done when idle)."""
+        with self._lock:
+            return self._current is None
+
     def status(self, task_id: str) -> TaskStatus:
         """The latest status of ``task_id`` (KeyError when unknown)."""
         with self._lock:

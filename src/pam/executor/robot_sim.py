@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import threading
-import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -145,12 +144,17 @@ class RobotSimRuntime:
         world: RobotSimWorld,
         *,
         reply_timeout: float = 5.0,
+        clock: RemoteClock | None = None,
     ) -> None:
+        """``clock``: one fed by someone else (a lockstep participant); None: follow the
+        bus's clock directly."""
         self.session, self.robot, self.world = session, robot, world
-        self.clock = RemoteClock()
-        self._sub = subscribe(
-            session, keys.CLOCK.key(robot), common_pb2.ClockTick, self.clock.on_tick
-        )
+        self.clock = clock or RemoteClock()
+        self._sub = None
+        if clock is None:
+            self._sub = subscribe(
+                session, keys.CLOCK.key(robot), common_pb2.ClockTick, self.clock.on_tick
+            )
         self.reply_timeout = reply_timeout
 
     @property
@@ -182,12 +186,9 @@ class RobotSimRuntime:
     def tick(self, policy: SimArmPolicy, task: str) -> Outcome | None:
         if policy.outcome is not None:
             return policy.outcome
-        t_end = self.time + CONTROL_DT
-        while self.clock.now() < t_end:
-            if not self.clock.running:  # the day ended (robot_sim stopped its clock)
-                policy.outcome = Outcome(False, "the day ended before the task was done", 0.0)
-                return policy.outcome
-            time.sleep(0.002)
+        if not self.clock.wait_until(self.time + CONTROL_DT):  # robot_sim stopped its clock
+            policy.outcome = Outcome(False, "the day ended before the task was done", 0.0)
+            return policy.outcome
         goal = DESTINATION_PLACE.get(_location(policy.task.text), "")
         if self.world.place_of(policy.task.object_name) == goal:
             policy.outcome = Outcome(True, "", self.time - policy.started_at)
@@ -197,7 +198,8 @@ class RobotSimRuntime:
         """The simulator's arm finishes its own motion; nothing to stop here."""
 
     def close(self) -> None:
-        self._sub.undeclare()
+        if self._sub is not None:
+            self._sub.undeclare()
 
 
 def _location(action: str) -> str:

@@ -24,7 +24,7 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x13pam/v1/common.proto\x12\x06pam.v1\"#\n\x07SimTime\x12\x0b\n\x03\x64\x61y\x18\x01 \x01(\x05\x12\x0b\n\x03t_s\x18\x02 \x01(\x01\"L\n\tClockTick\x12\x1c\n\x03now\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x0c\n\x04rate\x18\x02 \x01(\x01\x12\x13\n\x0b\x64\x61y_running\x18\x03 \x01(\x08\"\'\n\x04Vec3\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\"2\n\x04Quat\x12\t\n\x01w\x18\x01 \x01(\x01\x12\t\n\x01x\x18\x02 \x01(\x01\x12\t\n\x01y\x18\x03 \x01(\x01\x12\t\n\x01z\x18\x04 \x01(\x01\"I\n\x04Pose\x12\x1e\n\x08position\x18\x01 \x01(\x0b\x32\x0c.pam.v1.Vec3\x12!\n\x0borientation\x18\x02 \x01(\x0b\x32\x0c.pam.v1.Quatb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x13pam/v1/common.proto\x12\x06pam.v1\"#\n\x07SimTime\x12\x0b\n\x03\x64\x61y\x18\x01 \x01(\x05\x12\x0b\n\x03t_s\x18\x02 \x01(\x01\"\x80\x01\n\tClockTick\x12\x1c\n\x03now\x18\x01 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x0c\n\x04rate\x18\x02 \x01(\x01\x12\x13\n\x0b\x64\x61y_running\x18\x03 \x01(\x08\x12\x10\n\x08lockstep\x18\x04 \x01(\x08\x12\x0b\n\x03seq\x18\x05 \x01(\x04\x12\x13\n\x0bwaiting_for\x18\x06 \x03(\t\"N\n\x0bLockstepAck\x12\x13\n\x0bparticipant\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\x1d\n\x04time\x18\x03 \x01(\x0b\x32\x0f.pam.v1.SimTime\"\'\n\x04Vec3\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\"2\n\x04Quat\x12\t\n\x01w\x18\x01 \x01(\x01\x12\t\n\x01x\x18\x02 \x01(\x01\x12\t\n\x01y\x18\x03 \x01(\x01\x12\t\n\x01z\x18\x04 \x01(\x01\"I\n\x04Pose\x12\x1e\n\x08position\x18\x01 \x01(\x0b\x32\x0c.pam.v1.Vec3\x12!\n\x0borientation\x18\x02 \x01(\x0b\x32\x0c.pam.v1.Quatb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -33,12 +33,14 @@ if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_SIMTIME']._serialized_start=31
   _globals['_SIMTIME']._serialized_end=66
-  _globals['_CLOCKTICK']._serialized_start=68
-  _globals['_CLOCKTICK']._serialized_end=144
-  _globals['_VEC3']._serialized_start=146
-  _globals['_VEC3']._serialized_end=185
-  _globals['_QUAT']._serialized_start=187
-  _globals['_QUAT']._serialized_end=237
-  _globals['_POSE']._serialized_start=239
-  _globals['_POSE']._serialized_end=312
+  _globals['_CLOCKTICK']._serialized_start=69
+  _globals['_CLOCKTICK']._serialized_end=197
+  _globals['_LOCKSTEPACK']._serialized_start=199
+  _globals['_LOCKSTEPACK']._serialized_end=277
+  _globals['_VEC3']._serialized_start=279
+  _globals['_VEC3']._serialized_end=318
+  _globals['_QUAT']._serialized_start=320
+  _globals['_QUAT']._serialized_end=370
+  _globals['_POSE']._serialized_start=372
+  _globals['_POSE']._serialized_end=445
 # @@protoc_insertion_point(module_scope)
