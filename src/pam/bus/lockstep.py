@@ -22,6 +22,7 @@ skipped until it acks again, so no participant can hang the day. Free-running ti
 from __future__ import annotations
 
 import collections
+import logging
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -33,6 +34,7 @@ from pam.bus.keys import CLOCK, lockstep_key, lockstep_pattern
 from pam.bus.session import publish, subscribe
 from pam.v1 import common_pb2
 
+log = logging.getLogger(__name__)
 ClockTick = common_pb2.ClockTick
 TickId = tuple[int, int]  # (day, seq)
 READY_POLL_S = 0.0005  # how often a ``ready`` predicate is asked again
@@ -182,10 +184,13 @@ class Participant:
             with self._cond:
                 self._released, self._released_id = tick, tick_id(tick)
                 self._cond.notify_all()
-            if self.on_release is not None:
-                self.on_release(tick)
-            if self.ready is not None:
-                self._ack_when_ready(tick)
+            try:
+                if self.on_release is not None:
+                    self.on_release(tick)
+                if self.ready is not None:
+                    self._ack_when_ready(tick)
+            except Exception:  # a bug in the service's hook: robot_sim's timeout says so
+                log.exception("lockstep %s: tick %d of day %d", self.name, tick.seq, tick.now.day)
 
     def _ack_when_ready(self, tick: ClockTick) -> None:
         while not self.ready(tick):
