@@ -17,6 +17,12 @@ in). A participant whose token disappears (it stopped or crashed; after the Zeno
 no longer waited for; one alive but silent past the coordinator's ``timeout_s`` is logged and
 skipped until it acks again, so no participant can hang the day. Free-running ticks
 (``lockstep`` false) pass straight to the clock; a participant costs nothing then.
+
+Two inputs still travel beside the bus's order, so their timing is kept by margin, not by
+construction: a task's end (the executor's gRPC status stream to the predictor, which has at
+least one whole lockstep round trip, robot_sim's step included, to arrive before the next
+decision) and the scene state an executor checks a dispatch against (published by robot_sim
+before the tick the predictor decided on, so it is normally long in).
 """
 
 from __future__ import annotations

@@ -137,6 +137,11 @@ class Stack:
             return []
         return ["--backend", c.backend, "--vlm-url", c.vlm_url, "--vlm-model", c.vlm_model]
 
+    def join_args(self) -> list[str]:
+        """In lockstep the reflector waits for the camera's recording however late it is
+        (reflecting on robot_sim's folder instead would make the next day differ)."""
+        return ["--join-wait", "600"] if self.cfg.lockstep else []
+
     def gate_args(self) -> list[str]:
         return ["--gate"] if self.cfg.gate else []
 
@@ -165,7 +170,7 @@ class Stack:
             Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
             Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.zargs()), L / "predictor.log", "running"),
-            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
+            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.join_args(), *self.zargs()), L / "reflector.log", "running"),
         ]  # fmt: skip
         if c.dashboard:
             services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
@@ -265,7 +270,12 @@ def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
                 if cfg.lockstep:  # the day starts with the predictor on the newest memory
                     _follow_newest(stack, store, key)
                 stack.run_day(d)
-                reflected = _wait_version(store, key, f"reflection after day {d}", timeout=120)
+                # In lockstep the next day must start on this day's reflection, however
+                # long it takes here (a version landing mid-day would change that day).
+                wait = 900 if cfg.lockstep else 120
+                reflected = _wait_version(store, key, f"reflection after day {d}", timeout=wait)
+                if not reflected:
+                    echo(f"day {d} was not reflected within {wait} s (see the reflector's log)")
                 row = {
                     "day": d,
                     **score_day(cfg.out / "days" / f"day_{d:02d}", log.day(d)),
