@@ -72,6 +72,14 @@ class RobotSimConfig:
     # 'scripted': the DeskSim arm, asked on sim/pick_place (fast). 'physical': the FR3 in
     # MuJoCo with the OSC beside the day, commanded on arm/command (ArmCommand, 20 Hz).
     arm: str = "scripted"
+    # Lockstep (``pam.bus.lockstep``): a tick only once every participant (camera,
+    # predictor, executor) acked the last one, so a seed gives the same day at any load;
+    # ``rate`` then caps the speed. False: the free-running clock (real time).
+    lockstep: bool = False
+    # Participants to wait for before a day's first tick (a stack started together).
+    lockstep_expect: tuple[str, ...] = ()
+    # Wall seconds one tick waits for a silent participant before going on without it.
+    lockstep_timeout: float = 60.0
 
     def __post_init__(self) -> None:
         if self.day < 1:
@@ -100,5 +108,14 @@ class RobotSimConfig:
             )
         if self.arm not in ARMS:
             raise ValueError(f"arm must be one of {', '.join(ARMS)}, got {self.arm!r}")
+        if not (math.isfinite(self.lockstep_timeout) and 0 < self.lockstep_timeout <= 3600):
+            raise ValueError(
+                f"lockstep_timeout must be in (0, 3600] s, got {self.lockstep_timeout}"
+            )
+        for name in self.lockstep_expect:
+            if not name or "/" in name or "*" in name:
+                raise ValueError(f"lockstep participant must be a plain name, got {name!r}")
+        if self.lockstep_expect and not self.lockstep:
+            raise ValueError("lockstep_expect needs lockstep (--lockstep)")
         if not self.robot or "/" in self.robot or "*" in self.robot:
             raise ValueError(f"robot must be a plain name (no '/' or '*'), got {self.robot!r}")

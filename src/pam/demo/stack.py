@@ -6,6 +6,10 @@ each day), predictor (embedded backend, or vlm, following the memory), reflector
 recording), and robot_sim, started once per day. Day 1 starts with no memory (zero-shot); the
 reflector writes one after each day and the predictor follows it. After each day the demo
 scores the predictor's decisions against that day's labels and prints the row.
+
+In lockstep (the default) robot_sim waits at every tick for the camera, the predictor and
+the executor (``pam.bus.lockstep``), and each day starts only once the predictor follows the
+newest memory version, so the same seed gives the same days on any machine at any load.
 """
 
 from __future__ import annotations
@@ -23,12 +27,18 @@ from pam.eval.day_score import score_day
 from pam.memory.store import MemoryKey, NotFound
 from pam.v1 import decision_pb2
 
+# The services robot_sim waits for in lockstep (each declares pam/<robot>/lockstep/<name>).
+LOCKSTEP_PARTICIPANTS = ("camera", "predictor", "executor")
+
 
 @dataclass(frozen=True)
 class DemoConfig:
     out: Path
     days: int = 5
-    rate: float = 20.0  # simulated seconds per wall second
+    rate: float = 20.0  # simulated seconds per wall second (0: as fast as possible)
+    # robot_sim waits for the camera, predictor and executor at every tick (reproducible days);
+    # False: the free-running clock, where a slow service skips ticks instead.
+    lockstep: bool = True
     routine: str = "scenario_a"
     seed: int = 0
     user: str = "demo"
@@ -94,6 +104,11 @@ class Stack:
             return []
         return ["--backend", c.backend, "--vlm-url", c.vlm_url, "--vlm-model", c.vlm_model]
 
+    def join_args(self) -> list[str]:
+        """In lockstep the reflector waits for the camera's recording however late it is
+        (reflecting on robot_sim's folder instead would make the next day differ)."""
+        return ["--join-wait", "600"] if self.cfg.lockstep else []
+
     def gate_args(self) -> list[str]:
         return ["--gate"] if self.cfg.gate else []
 
@@ -122,7 +137,7 @@ class Stack:
             Proc("executor", pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", *self.arm_args(), "--scenario", c.routine, *self.zargs()), L / "executor.log", "listening"),
             Proc("camera", pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / "recordings"), "--catalog", c.routine, *self.zargs()), L / "camera.log"),
             Proc("predictor", pam_cmd("serve", "predictor", "--routine", c.routine, "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.zargs()), L / "predictor.log", "running"),
-            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.zargs()), L / "reflector.log", "running"),
+            Proc("reflector", pam_cmd("serve", "reflector", "--memory-addr", maddr, "--memory-user", c.user, "--memory-name", c.name, "--kind", c.kind, "--routine", c.routine, *self.backend_args(), *self.join_args(), *self.zargs()), L / "reflector.log", "running"),
         ]  # fmt: skip
         if c.dashboard:
             services.append(Proc("dashboard", pam_cmd("dashboard", "--save", str(c.out / "demo.rrd"), "--routine", c.routine, "--memory", maddr, "--user", c.user, "--name", c.name, *self.zargs()), L / "dashboard.log"))  # fmt: skip
@@ -161,11 +176,24 @@ class Stack:
             args += ["--render", c.render]
         if c.max_steps:
             args += ["--max-steps", str(c.max_steps)]
+        if c.lockstep:
+            args += ["--lockstep", "--lockstep-expect", ",".join(LOCKSTEP_PARTICIPANTS)]
         sim = Proc(f"robot_sim_day{d}", pam_cmd(*args), self.logs / f"robot_sim_day{d}.log").start()
         rc = sim.popen.wait(timeout=timeout)
         if rc != 0:
             raise RuntimeError(f"robot_sim exited with {rc} on day {d}; see {sim.log}")
         return c.out / "days" / f"day_{d:02d}"
+
+    def wait_memory(self, version: int, timeout: float = 60.0) -> bool:
+        """Wait until the predictor follows memory ``version`` (its log says so)."""
+        line = f"predictor follows memory {self.cfg.user}/{self.cfg.name}@{version}\n"
+        log = self.proc("predictor").log
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if line in log.read_text(errors="replace"):
+                return True
+            time.sleep(0.05)
+        return False
 
     def stop(self) -> dict[str, int | None]:
         # The dashboard compacts its recording as it stops: give it the time to.
@@ -184,6 +212,15 @@ def _wait_version(store, key: MemoryKey, reason: str, timeout: float) -> bool:
             pass
         time.sleep(0.1)
     return False
+
+
+def _follow_newest(stack: Stack, store, key: MemoryKey) -> None:
+    try:
+        version = store.get(key).info.version
+    except NotFound:
+        return  # zero-shot
+    if not stack.wait_memory(version):
+        raise RuntimeError(f"the predictor did not load memory version {version} within 60 s")
 
 
 def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
@@ -207,8 +244,15 @@ def run(cfg: DemoConfig, *, echo=print) -> list[dict]:
             sub = subscribe(session, keys.DECISION.key("demo"), decision_pb2.Decision, log.add)
             for d in range(1, cfg.days + 1):
                 t0 = time.monotonic()
+                if cfg.lockstep:  # the day starts with the predictor on the newest memory
+                    _follow_newest(stack, store, key)
                 stack.run_day(d)
-                reflected = _wait_version(store, key, f"reflection after day {d}", timeout=120)
+                # In lockstep the next day must start on this day's reflection, however
+                # long it takes here (a version landing mid-day would change that day).
+                wait = 900 if cfg.lockstep else 120
+                reflected = _wait_version(store, key, f"reflection after day {d}", timeout=wait)
+                if not reflected:
+                    echo(f"day {d} was not reflected within {wait} s (see the reflector's log)")
                 row = {
                     "day": d,
                     **score_day(cfg.out / "days" / f"day_{d:02d}", log.day(d)),
