@@ -1,8 +1,11 @@
 """The embedded backend follows the prompts' memory semantics (phase-local FSM, global list)."""
 
+from dataclasses import replace
+
 import pytest
 
-from pam.memory import NO_ACT, builtin_catalog, load
+from pam.memory import NO_ACT, FsmMemory, Rule, State, Transition, builtin_catalog, load
+from pam.memory.catalog import Task, TaskCatalog
 from pam.perception import Observation, SceneEvent
 from pam.predictor.embedded import EmbeddedConfig, EmbeddedPredictor, generic_memory
 
@@ -42,9 +45,9 @@ def test_tracks_the_phase_and_scopes_rules_to_it(fsm):
         tick(p, t, events)
     assert p.state == "eating"
     # "Person places the milk bottle on the desk" is a meal_preparation cue (T4); in the
-    # eating phase it needs a strong match, which a loose paraphrase is not.
-    loose = [*events, ev(30, "Person sets the milk down in front of them")]
-    assert tick(p, 31, loose).task_index in (NO_ACT, T4)
+    # eating phase, after the event that left meal_preparation, it does not fire.
+    loose = [*events, ev(30, "Person places the milk bottle on the desk")]
+    assert tick(p, 31, loose).task_index != T4
     # The eating phase's own rule fires on an ordinary match.
     events2 = [*events, ev(40, "Person puts the spoon down")]
     out = tick(p, 41, events2)
@@ -195,3 +198,103 @@ def test_a_released_task_is_not_held_again_on_its_old_cue():
     assert got[5:8] == [T5] * 3
     assert got[10:14] == [T5] * 4  # the cue itself is still in the window
     assert set(got[14:]) == {NO_ACT}  # but it holds the task no longer
+
+
+# A sewing session written for these tests: the same cue ("opens the pattern book") calls
+# for the thimble at the start and for putting the biscuits away after the tea break.
+SEW = TaskCatalog(
+    "sewing_test",
+    (
+        Task("S1", "Pick up the thimble and place it next to the person."),
+        Task("S2", "Pick up the biscuits and place it in the designated storage area."),
+    ),
+)
+THIMBLE, BISCUITS_AWAY = 0, 1
+OPEN_BOOK = "Person opens the pattern book"
+
+
+def sewing_memory() -> FsmMemory:
+    def to(state, on):
+        return Transition(to=state, on=on)
+
+    return FsmMemory(
+        initial_state="arriving",
+        states=(
+            State(
+                "arriving",
+                rules=(Rule(OPEN_BOOK, SEW[THIMBLE].action),),
+                next=(to("with_needle", "Person threads the needle"),),
+            ),
+            State("with_needle", next=(to("with_biscuits", "Person nibbles a biscuit"),)),
+            State(
+                "with_biscuits",
+                next=(to("with_needle_after_biscuits", "Person threads the needle"),),
+            ),
+            State(
+                "with_needle_after_biscuits",
+                rules=(Rule(OPEN_BOOK, SEW[BISCUITS_AWAY].action),),
+                next=(to("leaving", "Person stands up from the sewing table"),),
+            ),
+            State("leaving"),
+        ),
+    )
+
+
+def live(p, events, until):
+    """Tick ``p`` once a second up to ``until``; the last prediction."""
+    out = None
+    for t in range(0, until + 1):
+        out = tick(p, t, events)
+    return out
+
+
+def test_one_cue_calls_for_the_help_of_the_phase_it_is_seen_in():
+    p = EmbeddedPredictor(SEW, sewing_memory())
+    first = [ev(2, OPEN_BOOK)]
+    out = live(p, first, 3)
+    assert out.task_index == THIMBLE and BISCUITS_AWAY not in out.alternatives
+    day = [
+        *first,
+        ev(10, "Person threads the needle"),
+        ev(40, "Person nibbles a biscuit"),
+        ev(60, "Person threads the needle"),
+        ev(80, OPEN_BOOK),
+    ]
+    p.reset()
+    out = live(p, day, 81)
+    assert p.state == "with_needle_after_biscuits"
+    assert out.task_index == BISCUITS_AWAY and THIMBLE not in out.alternatives, out
+
+
+def test_phase_tracking_survives_a_missed_transition():
+    p = EmbeddedPredictor(SEW, sewing_memory())
+    # Threading the needle was never seen: the biscuit leads out of the phase that arriving
+    # leads to, so the tracking skips ahead to where it leads.
+    live(p, [ev(10, "Person nibbles a biscuit")], 11)
+    assert p.state == "with_biscuits"
+    # An event like the one that entered the current phase goes on with it, though it
+    # also leads out of a phase the current one leads to.
+    p.reset()
+    again = [ev(10, "Person threads the needle"), ev(30, "Person threads the needle")]
+    live(p, again, 31)
+    assert p.state == "with_needle"
+
+
+def test_a_match_far_from_the_tracked_phase_moves_nothing_and_fires_nothing():
+    p = EmbeddedPredictor(SEW, sewing_memory())
+    # Standing up leads out of a phase two steps away: the tracking stays where it is.
+    out = live(p, [ev(10, "Person stands up from the sewing table")], 11)
+    assert p.state == "arriving" and out.task_index == NO_ACT
+
+
+def test_the_phase_just_left_keeps_its_rules_for_the_event_that_left_it():
+    memory = sewing_memory()
+    states = list(memory.states)
+    # The pattern book is also where a (learnt later) phase begins.
+    states[0] = replace(states[0], next=(*states[0].next, Transition("with_book", OPEN_BOOK)))
+    memory = FsmMemory(initial_state="arriving", states=(*states, State("with_book")))
+    p = EmbeddedPredictor(SEW, memory)
+    out = live(p, [ev(2, OPEN_BOOK)], 3)
+    assert p.state == "with_book"
+    assert out.task_index == THIMBLE, out
+    assert "left at 2 s" in out.reasoning

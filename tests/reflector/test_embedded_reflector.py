@@ -344,3 +344,84 @@ def test_each_cue_records_how_long_help_stayed_useful(day1, fsm_reflector):
         assert abs(end - limit) < 8.0, (day1.catalog[task].id, end, limit)
     leftovers = [k for k in spans if k not in own]
     assert leftovers and all(spans[k] > left - 8.0 for k in leftovers)
+
+
+# A sewing session written for this test: the needle is used before and after a tea break
+# (another context, so another state), the biscuits before and after a sip of tea.
+SEWING = """
+format: pam.routine/v1
+name: sewing_test
+description: Sewing with a tea break.
+catalog:
+  name: sewing_test
+  tasks:
+    - {id: S1, action: Pick up the needle and place it next to the person.}
+    - {id: S2, action: Pick up the biscuits and place it next to the person.}
+    - {id: S3, action: Pick up the teacup and place it next to the person.}
+    - {id: S4, action: Pick up the biscuits and place it in the designated storage area.}
+    - {id: S5, action: Pick up the needle and place it in the designated storage area.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: needle, start: storage, shape: box, size: [0.08, 0.03, 0.02], color: [0.7, 0.7, 0.7], at: [-0.3, 0.2]}
+  - {name: biscuits, start: storage, shape: box, size: [0.07, 0.1, 0.03], color: [0.8, 0.6, 0.3], at: [0.3, 0.2]}
+  - {name: teacup, start: storage, shape: cylinder, size: [0.03, 0.06], color: [0.9, 0.9, 0.9], at: [0.45, 0.22]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 6, activity: sitting still}
+      - {id: fetch_needle, do: fetch_from_storage, object: needle, duration: 6}
+      - {id: sew_first, do: use, object: needle, duration: 25}
+  - name: tea
+    steps:
+      - {id: rest, do: idle, duration: 6, activity: resting}
+      - {id: fetch_biscuits, do: fetch_from_storage, object: biscuits, duration: 6}
+      - {id: eat_first, do: eat, object: biscuits, duration: 10}
+      - {id: fetch_teacup, do: fetch_from_storage, object: teacup, duration: 6}
+      - {id: sip, do: drink, object: teacup, duration: 6}
+      - {id: eat_more, do: eat, object: biscuits, duration: 10}
+      - {id: put_back_biscuits, do: put_back, object: biscuits, duration: 5}
+  - name: sewing_again
+    steps:
+      - {id: sew_second, do: use, object: needle, duration: 25}
+      - {id: put_back_needle, do: put_back, object: needle, duration: 5}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  S1: {from: {kind: sit_down}}
+  S2: {from: {kind: use, object: needle, at: end}, occurrence: 1}
+  S3: {from: {kind: eat, object: biscuits, at: start}, once: true}
+  S4: {from: {kind: eat, object: biscuits, at: end}, occurrence: 2}
+  S5: {from: {kind: use, object: needle, at: end}, occurrence: 2}
+variants:
+  day1: {description: The only day.}
+days: [day1]
+"""
+
+
+def test_a_phase_that_recurs_in_another_context_is_another_state(tmp_path):
+    path = tmp_path / "sewing_test.yaml"
+    path.write_text(SEWING)
+    sewing = load_routine(path)
+    generate_day(sewing, 1, 3, tmp_path)
+    day = load_day(tmp_path / "day_01", check_frames=False)
+    fsm = EmbeddedReflector("fsm", sewing.catalog).reflect(day.observation(), None).memory
+    ids = fsm.state_ids
+    # The needle before the break and after the biscuits; the biscuits before the tea and
+    # after it: four states, each entered from what came before it.
+    assert {"with_needle", "with_needle_after_biscuits"} <= set(ids), ids
+    assert {"with_biscuits", "with_biscuits_after_teacup"} <= set(ids), ids
+    assert "again, after the biscuits" in fsm.state("with_needle_after_biscuits").description
+    # The phases chain in the order they happened, none entered from two contexts.
+    order = ["arriving", "with_needle", "with_biscuits", "with_teacup"]
+    order += ["with_biscuits_after_teacup", "with_needle_after_biscuits", "leaving"]
+    for a, b in zip(order, order[1:], strict=False):
+        assert [t.to for t in fsm.state(a).next] == [b], (a, fsm.state(a).next)
+    # The list memory has no phases of its own: one flat list of the same tasks.
+    lst = EmbeddedReflector("list", sewing.catalog).reflect(day.observation(), None).memory
+    assert isinstance(lst, ListMemory)
+    fsm_tasks = sorted(r.action for _, r in fsm.iter_rules())
+    assert sorted(r.action for r in lst.rules) == fsm_tasks

@@ -4,10 +4,16 @@ It reads the events perceived in the same window a VLM would see as frames (thei
 captions, and their structured fields where perception gives them) and follows the same
 memory semantics as the prompts:
 
-- FSM memory: it tracks the phase through the transitions (an event matching a
-  transition's ``on`` out of the current phase moves it on; a strong match of another
-  phase's transition re-synchronises it). The current phase's rules fire on an ordinary
-  match; rules of other phases only on a strong one.
+- FSM memory: it tracks the phase through the transitions: an event matching a
+  transition's ``on`` out of the current phase moves it on; one matching a transition out
+  of a phase the current one leads to moves there (the transition into that phase was
+  missed), unless the event is also like one that enters the current phase. A match of a
+  transition further away never moves it: phases that recur in other contexts share their
+  entry cues. The rules of the current phase fire on an ordinary match, and so do those
+  of the phases it leads to (a phase's first cue may be seen before its entry is) and of
+  the phase just left, for the events up to the one that left it; rules of other phases
+  never do (the same cue may call for other help there). The current phase's rules rank
+  first among cues seen at the same time.
 - List memory: every rule, everywhere, on an ordinary match.
 - No memory: only generic common sense (``generic_memory``), on a strong match.
 
@@ -107,7 +113,7 @@ def generic_memory(catalog: TaskCatalog) -> ListMemory:
 @dataclass(frozen=True)
 class EmbeddedConfig:
     threshold: float = DEFAULT_THRESHOLD  # an ordinary match (current phase, list memory)
-    strong_threshold: float = STRONG_THRESHOLD  # other phases, and the no-memory baseline
+    strong_threshold: float = STRONG_THRESHOLD  # the no-memory baseline's common sense
     window_s: float = WINDOW_S
 
     def __post_init__(self) -> None:
@@ -146,6 +152,8 @@ class EmbeddedPredictor:
         self._due: dict[int, _Due] = {}  # fired tasks that may stay due
         self._released: dict[int, float] = {}  # task -> when its hold last ended
         self._spans: dict[int, float] = {}  # rule position -> its hold span
+        self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
+        self._left: tuple[str | None, float] = (None, -math.inf)  # phase last left, and when
         self.calls = 0
         self.set_memory(memory)
 
@@ -160,6 +168,11 @@ class EmbeddedPredictor:
             self._matcher.set_memory(memory if memory is not None else generic_memory(self.catalog))
             self._spans = {k: hold_span(r) for k, (_, _, r) in enumerate(self._matcher.rules)}
             self._due.clear()
+            self._next = (
+                {st.id: frozenset(t.to for t in st.next) for st in memory.states}
+                if isinstance(memory, FsmMemory)
+                else {}
+            )
             if isinstance(memory, FsmMemory):
                 if self._state not in memory.state_ids:
                     self._state = memory.initial_state
@@ -172,6 +185,7 @@ class EmbeddedPredictor:
             self._sig_cache.clear()
             self._due.clear()
             self._released.clear()
+            self._left = (None, -math.inf)
             self._state = (
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
@@ -227,24 +241,36 @@ class EmbeddedPredictor:
     # --- internals ---------------------------------------------------------------------
 
     def _follow_transitions(self, new_events: list[SceneEvent]) -> None:
-        """Move through the FSM on each new event, in time order."""
+        """Move through the FSM on each new event, in time order (see ``_move``)."""
         assert isinstance(self._memory, FsmMemory)
-        cfg = self.config
         for event in sorted(new_events, key=lambda e: e.t):
             matches = self._matcher.match_transitions([event], self._sigs([event]))
-            here: list[tuple[float, str]] = []
-            elsewhere: list[tuple[float, str]] = []
-            for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True):
-                if src == self._state and m.score >= cfg.threshold:
-                    here.append((m.score, tr.to))
-                elif src != self._state and m.score >= cfg.strong_threshold:
-                    elsewhere.append((m.score, tr.to))
-            best_here = max(here, default=None)
-            best_elsewhere = max(elsewhere, default=None)
-            if best_here is not None:
-                self._state = best_here[1]
-            elif best_elsewhere is not None:
-                self._state = best_elsewhere[1]
+            moved = self._move(
+                [
+                    (src, tr.to, m.score)
+                    for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True)
+                ]
+            )
+            if moved is not None and moved != self._state:
+                self._left = (self._state, event.t)
+                self._state = moved
+
+    def _move(self, scored: list[tuple[str, str, float]]) -> str | None:
+        """The phase an event moves to, from (source, target, score) of every transition,
+        on an ordinary match: out of the current phase; else out of a phase it leads to
+        (the transition into that one was missed), unless the event is also like one that
+        enters the current phase (then it goes on with this phase and skips nothing).
+        Never on a match elsewhere: phases that recur in other contexts share their entry
+        cues, and a jump on one of them loses the phase for good."""
+        need = self.config.threshold
+        if any(to == self._state and score >= need for _, to, score in scored):
+            ahead: frozenset[str] = frozenset()
+        else:
+            ahead = self._next.get(self._state or "", frozenset())
+        here = [(score, to) for src, to, score in scored if src == self._state and score >= need]
+        skip = [(score, to) for src, to, score in scored if src in ahead and score >= need]
+        best = max(here or skip, default=None)
+        return best[1] if best else None
 
     def _object_place(self, index: int, window: Observation) -> tuple[str | None, bool]:
         """Where the tracker sees task ``index``'s object now, and whether it is held."""
@@ -278,49 +304,62 @@ class EmbeddedPredictor:
                 self._released[k] = window.t
 
     def _decide(self, recent: list[SceneEvent], window: Observation) -> Prediction:
-        cfg = self.config
         observation = recent[-1].caption if recent else "Nothing new happened in the last seconds."
         if not recent and not self._due:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
-        found: dict[int, tuple[float, float, str]] = {}  # task -> its cue's time, score, why
+        # task -> (its cue's time, nearness of its phase, score), and why
+        found: dict[int, tuple[tuple[float, int, float], str]] = {}
         matches = self._matcher.match_rules(recent, self._sigs(recent))
         for pos, ((state, _, rule), m) in enumerate(zip(self._matcher.rules, matches, strict=True)):
-            if self._memory is None:
-                need, where = cfg.strong_threshold, "common sense"
-            elif isinstance(self._memory, FsmMemory):
-                here = state == self._state
-                need = cfg.threshold if here else cfg.strong_threshold
-                where = f"phase {state}" + (
-                    "" if here else f" (strong match outside {self._state})"
-                )
-            else:
-                need, where = cfg.threshold, "list memory"
-            if m.score < need:
-                continue
             index = self.catalog.index_of(rule.action)
-            if index is None:
+            if index is None or m.caption_index < 0:
                 continue
             cue_t = recent[m.caption_index].t
-            if index not in found or (cue_t, m.score) > found[index][:2]:
-                reason = f"{where}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
-                found[index] = (cue_t, m.score, reason)
+            near = self._nearness(state, cue_t)
+            if near is None or m.score < near[1]:
+                continue
+            key = (cue_t, -near[0], m.score)
+            if index not in found or key > found[index][0]:
+                why = f"{near[2]}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
+                found[index] = (key, why)
             self._hold(index, cue_t, self._spans.get(pos, 0.0), window)
-        rank = {k: (v[0], v[1]) for k, v in found.items()}
+        rank = {k: v[0] for k, v in found.items()}
         for k, due in self._due.items():
-            rank.setdefault(k, (due.cue_t, -math.inf))
+            rank.setdefault(k, (due.cue_t, -2, -math.inf))
         if not rank:
             where = f" in phase {self._state}" if self._state else ""
             return Prediction.no_act(observation=observation, reasoning=f"no rule fires{where}")
-        order = sorted(rank, key=lambda k: (-rank[k][0], -rank[k][1]))
+        order = sorted(rank, key=lambda k: rank[k], reverse=True)
         top = order[0]
         if top in found:
-            why = found[top][2]
+            why = found[top][1]
         else:
             due = self._due[top]
             why = f"still due {window.t - due.cue_t:.0f} s after a cue at {due.cue_t:.0f} s"
         return Prediction(
             observation=observation, reasoning=why, task_index=top, alternatives=tuple(order[1:])
         )
+
+    def _nearness(self, state: str | None, cue_t: float) -> tuple[int, float, str] | None:
+        """Whether a rule of phase ``state`` may fire on a cue seen at ``cue_t``: how near
+        its phase is to the tracked one (0: this phase, a list memory, common sense; 1: a
+        phase this one leads to, whose cue may be seen before its entry is, or the phase
+        just left, for the events up to the one that left it), the score its cue needs, and
+        where it comes from; None for a phase further away (what a cue means there is not
+        what it means here)."""
+        cfg = self.config
+        if self._memory is None:
+            return 0, cfg.strong_threshold, "common sense"
+        if not isinstance(self._memory, FsmMemory):
+            return 0, cfg.threshold, "list memory"
+        if state == self._state:
+            return 0, cfg.threshold, f"phase {state}"
+        if state in self._next.get(self._state or "", ()):
+            return 1, cfg.threshold, f"phase {state} (next after {self._state})"
+        left, at = self._left
+        if state == left and cue_t <= at + 1e-6:
+            return 1, cfg.threshold, f"phase {state} (left at {at:.0f} s)"
+        return None
 
     def _hold(self, index: int, cue_t: float, span: float, window: Observation) -> None:
         """Keep task ``index`` due after its cue at ``cue_t`` (for ``span`` s at most)."""

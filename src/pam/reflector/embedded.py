@@ -7,7 +7,9 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
 1. **Phases** (FSM only): what the person was busy with, from the tracker (an object held
    or touched on the desk for a while, not carried to or from storage), one phase per
    object of activity; the time before the first is ``arriving`` and the time after the
-   person gets up for good is ``leaving``. A phase that recurs is the same state (a loop).
+   person gets up for good is ``leaving``. A phase that recurs after what it first
+   followed is the same state (a loop); one that recurs in another context (after another
+   phase) is another state, so the same cue can call for different help in each.
    A transition fires on the event perceived as the next phase began.
 2. **Take-over opportunities**: every move of the person's that a catalogue task could
    have done for them, read from the tracker: an object taken out of storage (bring it),
@@ -103,6 +105,7 @@ class Phase:
     start: float
     first: SceneEvent | None  # the event perceived as it began (its transition fires on it)
     obj: str = ""  # the object the person was busy with ('' for arriving / leaving)
+    after: str = ""  # what it followed, where that makes it another state than the first
 
     @property
     def first_caption(self) -> str:
@@ -113,6 +116,16 @@ def phase_id(name: str) -> str:
     """The state id of the phase spent busy with ``name``: 'with_<name>'."""
     words = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_")
     return f"with_{words}" if words else "busy"
+
+
+def context_id(name: str, before: str, first_before: str) -> str:
+    """The state id of an activity with ``name`` that follows ``before`` (an object or
+    'arriving'): 'with_<name>' where it follows what its first occurrence followed, else
+    'with_<name>_after_<before>'."""
+    pid = phase_id(name)
+    if before == first_before:
+        return pid
+    return f"{pid}_after_{phase_id(before).removeprefix('with_')}"
 
 
 def phase_at(phases: Sequence[Phase], t: float) -> str:
@@ -284,16 +297,23 @@ class _Day:
     # --- phases ---------------------------------------------------------------------------
 
     def phases(self) -> list[Phase]:
-        """The day's phases in order (consecutive duplicates merged). A phase starts when
-        the event that announces it was perceived (the one its transition fires on), so a
-        rule on that very event belongs to the phase it opens, as the predictor sees it."""
+        """The day's phases in order (consecutive activities with one object merged). A
+        phase starts when the event that announces it was perceived (the one its transition
+        fires on), so a rule on that very event belongs to the phase it opens, as the
+        predictor sees it. An object's activity that recurs after the same phase as its
+        first occurrence of the day is the same state (a loop); after another phase it is
+        another state (``context_id``), so one cue can call for different help in each."""
         out = [Phase("arriving", 0.0, None)]
+        first_after: dict[str, str] = {}  # object -> what its first activity followed
         for act in self.timeline.activities():
-            pid = phase_id(act.name)
-            if pid != out[-1].phase:
-                event = self._announcing(act.start, act.name, BEGIN)
-                start = max(out[-1].start, min(act.start, event.t)) if event else act.start
-                out.append(Phase(pid, start, event, act.name))
+            if act.name == out[-1].obj:
+                continue
+            before = out[-1].obj or out[-1].phase
+            first = first_after.setdefault(act.name, before)
+            pid = context_id(act.name, before, first)
+            event = self._announcing(act.start, act.name, BEGIN)
+            start = max(out[-1].start, min(act.start, event.t)) if event else act.start
+            out.append(Phase(pid, start, event, act.name, "" if before == first else before))
         left = self.timeline.left_at()
         if left is not None and left > out[-1].start and len(out) > 1:
             event = self._announcing(left, "", GO)
@@ -535,4 +555,7 @@ def _describe(p: Phase) -> str:
         return "The person arrives and settles at the desk."
     if p.phase == "leaving":
         return "The person gets up and leaves the desk."
-    return f"The person is busy with the {p.obj.replace('_', ' ')}."
+    busy = f"The person is busy with the {p.obj.replace('_', ' ')}"
+    if not p.after:
+        return busy + "."
+    return f"{busy} again, after the {p.after.replace('_', ' ')}."
