@@ -21,6 +21,7 @@ from pam.memory.store import (
     InvalidRequest,
     MemoryDeleted,
     MemoryStore,
+    MemoryVersion,
     StoreError,
     StoreUnavailable,
 )
@@ -38,6 +39,8 @@ from pam.memory.validate import MemoryValidationError
 from pam.memory.wire import from_proto
 from pam.v1 import memory_pb2 as pb
 from pam.v1 import memory_pb2_grpc as pb_grpc
+
+SENT_CACHE = 64  # Watch messages kept for the next streams that send the same version
 
 
 def _abort(context: grpc.ServicerContext, error: StoreError) -> None:
@@ -76,6 +79,9 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
         self._closing = threading.Event()
         self._watch_stops: set[threading.Event] = set()
         self._lock = threading.Lock()
+        # The last versions sent to watchers, as messages: a new version goes to every
+        # stream on its key, and building the message costs about a millisecond.
+        self._sent: dict[tuple, pb.WatchEvent] = {}
 
     @_domain
     def CreateMemory(self, request: pb.CreateMemoryRequest, context: Any) -> pb.MemoryVersion:
@@ -173,7 +179,7 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
                 if isinstance(event, MemoryDeleted):
                     yield pb.WatchEvent(deleted=key_to_pb(event.key))
                     return
-                yield pb.WatchEvent(version=version_to_pb(event))
+                yield self._event(event)
             if self._closing.is_set():
                 raise StoreUnavailable("the memory service is shutting down; reconnect")
         except StoreError as exc:
@@ -181,6 +187,20 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
         finally:
             with self._lock:
                 self._watch_stops.discard(stop)
+
+    def _event(self, mv: MemoryVersion) -> pb.WatchEvent:
+        """The Watch message of a version, built once however many streams send it
+        (versions are immutable: one (key, version, time) is always the same message)."""
+        tag = (mv.key, mv.info.version, mv.info.created_at)
+        with self._lock:
+            event = self._sent.get(tag)
+        if event is None:
+            event = pb.WatchEvent(version=version_to_pb(mv))
+            with self._lock:
+                self._sent[tag] = event
+                while len(self._sent) > SENT_CACHE:
+                    self._sent.pop(next(iter(self._sent)))
+        return event
 
     def close(self) -> None:
         """End open Watch streams (with UNAVAILABLE, so followers know to reconnect)."""
