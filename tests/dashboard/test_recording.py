@@ -289,7 +289,9 @@ def test_a_day_with_truth_is_scored_when_it_ends(tmp_path: Path) -> None:
     rows = _rows(out)
     f1 = [r["Scalars:scalars"] for r in rows["/metrics/f1"] if r.get("run") is not None]
     assert f1 == [[pytest.approx(log.scores[1]["f1"])]]
-    assert _s(rows["/metrics/precision"][-1]["run"]) == 40.0
+    # the day's scores sit at its end on the run timeline (rows come in no fixed order)
+    ends = [_s(r["run"]) for r in rows["/metrics/precision"] if r.get("run") is not None]
+    assert ends == [40.0]
 
 
 @pytest.mark.parametrize("codec_name", ["av1", "h264"])
