@@ -58,6 +58,29 @@ def test_skips_instants_with_no_close_frame_and_restarts_each_day() -> None:
     assert a.push(_frame("left_back", 9.0, day=1)) == []  # late frames of a past day
 
 
+def test_wrist_frames_leave_the_pairs_as_they_are() -> None:
+    """robot_sim publishes a wrist view beside the back views: the feed pairs only those two,
+    and a wrist frame (of a later day or out of order, too) changes nothing."""
+
+    def pairs(with_wrist: bool) -> tuple[list[tuple], int, int]:
+        a, out = PairAligner(fps=1.0, tolerance_s=0.25), []
+        for k in range(8):
+            t = k * 0.5
+            for view in ("left_back", "wrist", "right_back") if with_wrist else BACK:
+                out += a.push(_frame(view, t, value=80 if view == "wrist" else 0))
+            if with_wrist:
+                out += a.push(_frame("wrist", t + 7.0, day=2)) + a.push(_frame("wrist", 0.0))
+        key = [(p.day, p.index, p.left.view, p.left.time.t_s, p.right.time.t_s) for p in out]
+        return key, a.day, a.skipped
+
+    plain = pairs(False)
+    assert plain == pairs(True) and [k[1] for k in plain[0]] == [0, 1, 2, 3]
+    assert plain[1] == 1
+
+
+BACK = ("left_back", "right_back")
+
+
 def test_side_by_side_is_one_jpeg_twice_as_wide() -> None:
     data, w, h = side_by_side(
         _frame("left_back", 0, value=10), _frame("right_back", 0, value=200), 90

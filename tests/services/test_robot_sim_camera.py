@@ -42,8 +42,9 @@ def _camera_args(sim_port: int, hub_port: int, record: Path) -> list[str]:
 
 
 def _subscribe_all(session) -> dict[str, Seen]:
-    seen = {k: Seen() for k in ("events", "state", "feed", "clock", "day_end", "recorded")}
+    seen = {k: Seen() for k in ("events", "state", "feed", "clock", "day_end", "recorded", "wrist")}
     for name, key, msg in (
+        ("wrist", keys.CAMERA_RAW.key(ROBOT, view="wrist"), perception_pb2.Frame),
         ("events", keys.SCENE_EVENTS.key(ROBOT), perception_pb2.SceneEvent),
         ("state", keys.SCENE_STATE.key(ROBOT), perception_pb2.SceneState),
         ("feed", keys.CAMERA_FEED.key(ROBOT), perception_pb2.Frame),
@@ -95,6 +96,10 @@ def test_sim_and_camera_flow(hub, spawn, tmp_path: Path) -> None:
     day = load_day(seen["recorded"].items[0].recording_dir)
     assert day.meta["source"] == "recording" and day.n_frames == int(end.t_s) + 1
     assert day.meta["gaps"] == [] and day.meta["width"] == 96
+    # robot_sim's wrist view was on the bus all along: the feed and the recording above are
+    # the back pair alone, one frame a second, none missing.
+    assert len(seen["wrist"].items) >= 2 * (day.n_frames - 1)
+    assert {f.view for f in seen["wrist"].items} == {"wrist"}
     assert {e.kind for e in day.events} == {e.kind for e in seen["events"].items}
     assert day.frame_path(day.n_frames - 1, "pair").stat().st_size > 0
 

@@ -24,6 +24,7 @@ def config_from_args(args: argparse.Namespace) -> RobotSimConfig:
         rate=parse_rate(args.rate),
         render=parse_size(args.render) if args.render else None,
         render_fps=args.render_fps,
+        wrist=not args.no_wrist,
         jpeg_quality=args.jpeg_quality,
         max_steps=args.max_steps,
         out=Path(args.out) if args.out else None,
@@ -52,8 +53,8 @@ def register(services: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.fill(
             "Play DeskSim days of ROUTINE at RATE times real time and publish them on the "
-            "Zenoh bus: scene events, scene state and arm state per tick, left_back/right_back "
-            "renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
+            "Zenoh bus: scene events, scene state and arm state per tick, left_back, right_back "
+            "and wrist renders (with --render), the clock at 10 Hz and DayEnd at the end of each day. "
             "Answers pick-and-place requests on pam/<robot>/sim/pick_place (--arm scripted) or "
             "simulates the FR3 commanded on pam/<robot>/arm/command (--arm physical). Declares the "
             "liveliness token pam/<robot>/health/robot_sim; stops cleanly on SIGTERM. "
@@ -95,6 +96,11 @@ def register(services: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--render-fps", type=float, default=10.0, metavar="F", help="raw views per sim s"
+    )
+    p.add_argument(
+        "--no-wrist",
+        action="store_true",
+        help="with --render: only the back views (no wrist view on camera/wrist/raw)",
     )
     p.add_argument("--jpeg-quality", type=int, default=85, metavar="Q", help="1..100")
     p.add_argument("--max-steps", type=int, metavar="N", help="stop after N ticks in all")

@@ -50,6 +50,9 @@ class RobotSimConfig:
     # so above that frames repeat (same pixels, new stamp); 640x480 renders cost ~40 ms per
     # view on a CPU, so real time at 30 fps needs a GPU renderer.
     render_fps: float = 10.0
+    # With renders: also the wrist view (view 'wrist', the FR3's wrist camera; the LeRobot
+    # policy's third camera, the dashboard's wrist panel); one more render per frame.
+    wrist: bool = True
     jpeg_quality: int = 85
     # Stop after this many ticks in all (a step limit for CI); None = play the days out.
     max_steps: int | None = None

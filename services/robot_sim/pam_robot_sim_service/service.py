@@ -2,7 +2,8 @@
 
 What goes on the bus is what a camera-based perception module would publish: per tick
 (1 / tick_hz simulated seconds) the perceived scene events and the tracker's scene state
-(both with the configured perception noise), and the arm state; at ``render_fps`` the left_back and right_back renders; at 10 Hz of wall time
+(both with the configured perception noise), and the arm state; at ``render_fps`` the left_back,
+right_back and wrist renders (:mod:`pam_robot_sim_service.renders`); at 10 Hz of wall time
 the ClockTick (robot_sim owns time for simulated days); at the end of each day a DayEnd.
 Pick-and-place requests (``keys.SIM_PICK_PLACE``) and event-history queries
 (``keys.SIM_EVENTS``) are queued by the Zenoh callback
@@ -17,9 +18,7 @@ import queue
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-import numpy as np
 import zenoh
 
 from pam.bus import keys
@@ -37,9 +36,6 @@ from pam.v1 import common_pb2, decision_pb2
 from pam_robot_sim_service import wire
 from pam_robot_sim_service.arm import BusArm, state_pb
 from pam_robot_sim_service.config import RobotSimConfig
-
-if TYPE_CHECKING:
-    from pam.sim.scene import DeskScene
 
 CLOCK_PERIOD_S = 0.1  # ClockTick at 10 Hz of wall time
 STATE_HZ = 10.0  # SceneState at 10 Hz of simulated time
@@ -114,11 +110,11 @@ class RobotSimService:
         cfg, routine = self.config, self.routine
         sim = DeskSim(routine, cfg.variant, cfg.seed, day=day, perception=self.perception)
         self._sim = sim
-        scene = None
+        renders = None
         if cfg.render is not None:
-            from pam.sim.scene import DeskScene  # MuJoCo only when rendering
+            from pam_robot_sim_service.renders import DayRenders  # MuJoCo only when rendering
 
-            scene = DeskScene(routine.objects, *cfg.render)
+            renders = DayRenders(self.session, cfg, routine.objects)
         dt = 1.0 / routine.tick_hz
         state_every = max(1, round(routine.tick_hz / STATE_HZ))
         wall0 = time.monotonic()
@@ -127,7 +123,6 @@ class RobotSimService:
             self._arm.start_day(sim, pace, lambda: self._publish_scene(sim))
             wall0 = time.monotonic()  # the desk is built and settled: the clock starts now
         next_clock = wall0
-        next_frame = 0
         ticks = 0
         try:
             while not sim.done and not self.stop.is_set() and not self._out_of_steps():
@@ -142,8 +137,8 @@ class RobotSimService:
                         keys.ARM_STATE.key(cfg.robot),
                         wire.arm_state_to_pb(sim.world, day, sim.hand.holding),
                     )
-                if scene is not None:
-                    next_frame = self._render(scene, sim, day, t, next_frame)
+                if renders is not None:  # the physical arm's pose, if any (one render a tick)
+                    renders.publish(sim, day, t, self._arm.live if self._arm else None)
                 self._answer_requests()
                 ticks += 1
                 self.steps += 1
@@ -154,8 +149,8 @@ class RobotSimService:
                 if cfg.rate > 0:
                     self.stop.wait(max(0.0, wall0 + ticks * dt / cfg.rate - time.monotonic()))
         finally:
-            if scene is not None:
-                scene.close()
+            if renders is not None:
+                renders.close()
             if self._arm is not None:
                 self._arm.end_day()
         result = sim.result()
@@ -183,23 +178,6 @@ class RobotSimService:
             keys.CLOCK.key(self.config.robot),
             common_pb2.ClockTick(now=wire.sim_time(day, t), rate=rate, day_running=running),
         )
-
-    def _render(self, scene: DeskScene, sim: DeskSim, day: int, t: float, next_frame: int) -> int:
-        """Publish every raw frame due by simulated time ``t`` (one render per tick)."""
-        cfg = self.config
-        frames: list[tuple[str, np.ndarray]] = []
-        while next_frame / cfg.render_fps <= t + 1e-9:
-            if not frames:
-                scene.update(sim.world)
-                left, right, _ = scene.render_pair()
-                frames = [("left_back", left), ("right_back", right)]
-            for view, rgb in frames:
-                frame = wire.jpeg_frame(
-                    rgb, view, day, next_frame / cfg.render_fps, next_frame, cfg.jpeg_quality
-                )
-                publish(self.session, keys.CAMERA_RAW.key(cfg.robot, view=view), frame)
-            next_frame += 1
-        return next_frame
 
     # -- pick-and-place requests ------------------------------------------------------
 

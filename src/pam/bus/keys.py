@@ -32,9 +32,11 @@ class Topic:
 CAMERA_RAW = Topic(
     "pam/{robot}/camera/{view}/raw",
     perception_pb2.Frame,
-    publisher="camera",
-    subscribers="dashboard, executor (LeRobot policy views)",
-    rate="30 fps per view (left_back, right_back, wrist)",
+    publisher="robot_sim (--render) or camera (a day replay or a local camera source)",
+    subscribers="camera (left_back and right_back only: the feed pairs and records those), "
+    "dashboard, executor (LeRobot policy views)",
+    rate="robot_sim: --render-fps per view (left_back, right_back, and 'wrist', the FR3's "
+    "wrist camera, unless --no-wrist), stamped seq / fps of the day; a source: its own rate",
 )
 CAMERA_FEED = Topic(
     "pam/{robot}/camera/feed",

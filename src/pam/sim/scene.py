@@ -8,7 +8,9 @@ every routine object as a body with a free joint (both named as the object), the
 (:func:`build_desk`; its wrist camera is ``fr3/wrist_cam``). :func:`build_spec` returns the
 desk before the arm is attached, so a module can change it first (``pam.sim.arm_scene``
 makes the objects graspable). :class:`DeskScene` mirrors a :class:`pam.sim.world.World` and
-poses the arm kinematically after the scripted gripper (:mod:`pam.sim.kinematic_arm`).
+poses the arm kinematically after the scripted gripper (:mod:`pam.sim.kinematic_arm`), or
+from the physical arm's state (:mod:`pam.sim.scene_mirror`); it renders the back views and
+the wrist view.
 
 Without a display MuJoCo needs ``MUJOCO_GL=egl`` (or ``osmesa``) before it is imported; the
 ``pam`` entry point sets it when it is unset (``pam.opengl.choose_platform``).
@@ -353,8 +355,10 @@ class DeskScene:
         self.arm = KinematicArm(m, self.data, self.arm_names)
         self._renderer: mujoco.Renderer | None = None
 
-    def update(self, world: World) -> None:
-        """Pose every object, the mannequin and the arm as the world model says."""
+    def update(self, world: World, arm: bool = True) -> None:
+        """Pose every object, the mannequin and the arm as the world model says (``arm``
+        False: leave the arm's joints for the caller, as :mod:`pam.sim.scene_mirror` does
+        from the physical arm)."""
         d = self.data
         for name, adr in self._qadr.items():
             d.qpos[adr : adr + 3] = world.position(name)
@@ -362,7 +366,8 @@ class DeskScene:
         for name, adr in self._lid.items():
             d.qpos[adr] = LID_OPEN_RAD if world.objects[name].state == "open" else 0.0
         self.mannequin.pose(d, world)
-        self.arm.follow(world)
+        if arm:
+            self.arm.follow(world)
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
 
@@ -385,6 +390,10 @@ class DeskScene:
         """left_back, right_back and the two side by side (the VLM stack's view)."""
         left, right = self.render("left_back"), self.render("right_back")
         return left, right, np.concatenate([left, right], axis=1)
+
+    def render_wrist(self) -> np.ndarray:
+        """The wrist camera's image (``fr3/wrist_cam``: on the hand, looking past the fingers)."""
+        return self.render(self.arm_names.wrist_camera)
 
     def project(self, point: Vec3, camera: str) -> tuple[float, float, float]:
         """Pixel (u to the right, v down) of a world point in a camera, and its depth (m)."""
