@@ -18,6 +18,7 @@ import numpy as np
 from pam.sim.scene import DeskScene
 from pam.sim.world import World
 
+_JOINT = mujoco.mjtObj.mjOBJ_JOINT
 # qpos width of each joint type (free, ball, slide, hinge)
 _WIDTH = {
     mujoco.mjtJoint.mjJNT_FREE: 7,
@@ -63,11 +64,6 @@ class SceneMirror:
         d0, s0 = int(dst_j.qposadr[0]), int(src_j.qposadr[0])
         return np.arange(d0, d0 + width), np.arange(s0, s0 + width)
 
-    @property
-    def joints(self) -> int:
-        """How many qpos values each apply copies at most (arm, fingers, lids, objects)."""
-        return len(self._dst) + sum(len(d) for d, _ in self._object_idx.values())
-
     def apply(self, world: World, data: mujoco.MjData) -> None:
         """Pose the scene as ``world`` says (the mannequin, gone objects hidden), then the arm,
         the fingers, the lids and every object in the scene as ``data`` (the live desk's
@@ -81,6 +77,3 @@ class SceneMirror:
                 q[dst] = data.qpos[src]
         mujoco.mj_kinematics(scene.model, scene.data)
         mujoco.mj_camlight(scene.model, scene.data)
-
-
-_JOINT = mujoco.mjtObj.mjOBJ_JOINT
