@@ -11,7 +11,7 @@ bootstrap:
 	@./scripts/bootstrap.sh
 
 test: bootstrap lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=25
 
 lint: bootstrap
 	$(VENV)/bin/ruff check src services tests bench

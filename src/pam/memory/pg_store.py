@@ -122,7 +122,7 @@ class PostgresMemoryStore:
             min_size=1,
             max_size=pool_size,
             timeout=connect_timeout_s,
-            kwargs={"connect_timeout": max(1, round(connect_timeout_s))},
+            kwargs={"connect_timeout": max(1, round(connect_timeout_s)), "autocommit": True},
             open=True,
             name="pam-memory",
         )
@@ -167,13 +167,20 @@ class PostgresMemoryStore:
     # --- plumbing ----------------------------------------------------------------------
 
     def _run(self, fn: Callable[[Any], Any], *, write: bool) -> Any:
-        """Run ``fn(conn)`` in one transaction; map driver errors to StoreError."""
+        """Run ``fn(conn)``, a write in one transaction; map driver errors to StoreError.
+
+        Reads run in autocommit (no BEGIN/COMMIT round trips): a read of several rows may
+        see a later write between them, which is harmless because versions never change.
+        """
         if self._closed:
             raise StoreError(f"PostgreSQL at {self.where}: the store is closed")
         psycopg = self._psycopg
         try:
             with self._pool.connection() as conn:
-                return fn(conn)
+                if not write:
+                    return fn(conn)
+                with conn.transaction():
+                    return fn(conn)
         except StoreError:
             raise
         except psycopg.Error as exc:  # the server went away, the pool timed out, disk full
@@ -247,11 +254,21 @@ class PostgresMemoryStore:
     def get(self, key: MemoryKey, version: int | None = None) -> MemoryVersion:
         wanted = None if version is None else check_version(version)
 
-        def tx(conn: Any) -> MemoryVersion:
-            mid, _, latest = self._require(conn, key)
-            return self._version(conn, key, mid, latest if wanted is None else wanted)
+        def read(conn: Any) -> MemoryVersion:
+            if wanted is not None:
+                mid, _, _ = self._require(conn, key)
+                return self._version(conn, key, mid, wanted)
+            row = conn.execute(  # the latest in one round trip
+                "SELECT v.version, v.author, v.reason, v.created_at, v.body FROM memories m"
+                " JOIN versions v ON v.memory_id = m.id AND v.version = m.latest"
+                " WHERE m.user_name = %s AND m.name = %s",
+                (key.user, key.name),
+            ).fetchone()
+            if row is None:
+                raise NotFound(f"no memory {key}")
+            return MemoryVersion(key, self._info(row), from_dict(row[4]))
 
-        return self._run(tx, write=False)
+        return self._run(read, write=False)
 
     def list(self, user: str | None = None) -> Sequence[MemorySummary]:
         sql = (
