@@ -54,6 +54,28 @@ def _run_until_phase(rig: Rig, skill: PickPlaceSkill, phase: str) -> None:
     raise AssertionError(f"never reached {phase}")
 
 
+def test_a_task_stopped_mid_carry_resumes_from_the_grasp():
+    """The executor killed mid-carry left the box in the hand: a skill for the held box
+    (``PickPlaceTask.held``) carries it on from where the arm holds it, without opening."""
+    rig = make_rig()
+    _run_until_phase(rig, _skill(rig), "carry")
+    task = PickPlaceTask("box", BOX_HALF, rig.scene.region, TASK, held=True)
+    resumed = PickPlaceSkill(task, SkillConfig(workspace=rig.scene.workspace))
+    rig.loop.start(resumed)
+    assert rig.loop.tick(resumed, TASK) is None
+    assert resumed.phase == "lift"  # no approach, no descent, no closing
+    outcome = rig.loop.run(resumed, TASK, max_time=40.0)
+    assert outcome.success, outcome.reason
+    assert rig.scene.region.contains(rig.scene.object_poses()["box"][:3])
+
+
+def test_a_held_task_with_nothing_in_the_hand_fails_at_once():
+    rig = make_rig()
+    task = PickPlaceTask("box", BOX_HALF, rig.scene.region, TASK, held=True)
+    outcome = rig.loop.run(PickPlaceSkill(task, SkillConfig()), TASK, max_time=5.0)
+    assert not outcome.success and outcome.reason.startswith("the box is not in the hand")
+
+
 def test_object_gone_before_closing_is_a_missed_grasp():
     rig = make_rig()
     skill = _skill(rig)

@@ -88,8 +88,9 @@ class ExecutorServer(GrpcServer):
         else:
             world = RobotSimWorld(session, config.robot)
             runtime, factory = RobotSimRuntime(session, config.robot, world), sim_policy_factory
+        bus = config.arm == "bus"  # the skill drives the physical arm: it can resume a grasp
         settings = ExecutorConfig(
-            max_task_time=config.max_task_time, success_on_release=config.arm == "bus"
+            max_task_time=config.max_task_time, success_on_release=bus, resume_held=bus
         )
         return Executor(builtin_catalog(config.scenario), world, runtime, factory, settings)
 

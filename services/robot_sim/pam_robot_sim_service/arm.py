@@ -17,7 +17,9 @@ what a real arm's bridge does:
 
 Safety, as Franka's arm keeps it. A **watchdog**: once commands stream, no accepted
 ArmCommand for :data:`WATCHDOG_S` of simulated time holds the arm where it is and says so
-in ``fault`` until the next accepted command (the communication reflex). The **e-stop**
+in ``fault`` until the next accepted command (the communication reflex); a command stamped
+with the time of a state from before the hold (a stalled sender's backlog) is dropped, the
+hold stays. The **e-stop**
 from any publisher brakes the arm at the next physics step; releasing it also recovers a
 latched reflex (the arm then holds its pose). An ArmCommand with no target (and the next ``seq``) ends a stream: the arm holds its last target
 and the watchdog disarms (the executor sends one when an episode ends). **Bad input** (a
@@ -85,6 +87,7 @@ class BusArm:
     def _reset_stream(self) -> None:
         self._last_seq = 0
         self._last_cmd_t: float | None = None  # sim time of the last accepted command
+        self._held_at: float | None = None  # sim time the watchdog's hold began
         self._flag = ""  # the watchdog's or the last refusal's note, shown in `fault`
 
     # --- the day ------------------------------------------------------------------------
@@ -195,6 +198,8 @@ class BusArm:
         if msg.WhichOneof("target") is None and msg.seq > self._last_seq:
             self._last_seq, self._last_cmd_t = msg.seq, None  # the stream ends: hold
             return
+        if not streaming and self._late(msg):
+            return  # it answers a state from before the watchdog's hold: the hold stays
         if streaming and msg.seq <= self._last_seq:
             why = "repeated" if msg.seq == self._last_seq else "stale"
             return self._refuse(f"{why} ArmCommand seq {msg.seq} (last {self._last_seq})")
@@ -204,8 +209,15 @@ class BusArm:
         if not result.accepted:
             return self._refuse(result.reason)
         self._last_seq, self._last_cmd_t, self._flag = msg.seq, live.time, ""
+        self._held_at = None
         self.applied.append((msg.seq, time.monotonic()))
         live.mark_active()
+
+    def _late(self, msg: robot_pb2.ArmCommand) -> bool:
+        """A target stamped with the time of a state from before the watchdog's hold: a
+        stalled sender catching up (its backlog), not a new stream; dropped."""
+        held = self._held_at
+        return held is not None and msg.HasField("time") and msg.time.t_s < held - 1e-9
 
     def _refuse(self, reason: str) -> None:
         """Refused: say why, and hold where the arm is (unless braking already)."""
@@ -218,7 +230,7 @@ class BusArm:
         if self._last_cmd_t is None or self.live.time - self._last_cmd_t <= WATCHDOG_S + 1e-9:
             return
         gap = self.live.time - self._last_cmd_t
-        self._last_cmd_t = None
+        self._last_cmd_t, self._held_at = None, self.live.time
         c = self.live.controller
         if not (c.engaged or c.fault):
             c.hold()

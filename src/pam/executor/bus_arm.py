@@ -18,6 +18,7 @@ refused command, a reflex), or when no RobotState comes for ``state_timeout_s``.
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import zenoh
@@ -41,6 +42,10 @@ from pam.v1 import robot_pb2
 
 CONTROL_DT = 0.05  # s, the 20 Hz control period of the arm
 CONFIRM_S = 3.0  # s of simulated time a finished policy waits for the world to agree
+# wall s a fault note left from before this episode (the watchdog's hold after a stalled or
+# killed executor) is not this episode's: until the arm applies its first command, which
+# takes milliseconds; robot_sim runs free meanwhile, so simulated time says nothing.
+INHERITED_S = 1.0
 
 
 class BusDeskWorld(RobotSimWorld):
@@ -120,6 +125,8 @@ class BusArmRuntime:
             session, keys.ARM_STATE.key(robot), robot_pb2.RobotState, self._on_state
         )
         self._first_command: float | None = None
+        self._first_wall = 0.0  # time.monotonic() of the first command
+        self._inherited: str | None = None  # the fault note the episode started with
         self._done_at: float | None = None
         self._last_width: float | None = None
 
@@ -145,6 +152,7 @@ class BusArmRuntime:
         self._first_command, self._done_at = None, None
         with self._cond:
             self._used = self._count
+            self._inherited = self._state.fault if self._state is not None else None
 
     def tick(self, policy: Policy, task: str) -> Outcome | None:
         state = self._next_state()
@@ -187,10 +195,19 @@ class BusArmRuntime:
 
     def _fault(self, state: robot_pb2.RobotState) -> str | None:
         """The arm's fault that ends the episode: always the e-stop; any other once this
-        episode's commands have been answered (a note left by the last episode, such as the
-        watchdog's after its stream ended, clears with this episode's first command)."""
+        episode's commands have been answered. A note the episode started with (the
+        watchdog's hold after the last stream stalled, or a killed executor's) clears with
+        this episode's first applied command; until then, for :data:`INHERITED_S` of wall
+        time, it is not this episode's."""
         if state.estop:
             return state.fault or "e-stop engaged"
+        if not state.fault:
+            self._inherited = None  # cleared: every later note is this episode's
+            return None
+        if state.fault == self._inherited and (
+            self._first_command is None or time.monotonic() - self._first_wall < INHERITED_S
+        ):
+            return None
         answered = (
             self._first_command is not None
             and state.time.t_s >= self._first_command + 2 * CONTROL_DT - 1e-9
@@ -234,7 +251,7 @@ class BusArmRuntime:
         self._last_width = float(width)
         self._send(robot_pb2.ArmCommand(ee_target=pose_to_proto(pose), gripper_width=width), t)
         if self._first_command is None:
-            self._first_command = t
+            self._first_command, self._first_wall = t, time.monotonic()
 
     def _end_stream(self, t: float) -> None:
         """An ArmCommand without a target: the episode's stream ends, the arm holds."""

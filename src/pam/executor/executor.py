@@ -48,6 +48,10 @@ class ExecutorConfig:
     # skill in its release or retreat phase), the arm holding there: a live person who was
     # waiting for it may take it at once, before the skill's own end.
     success_on_release: bool = False
+    # A task for the object the gripper already holds (a task that failed mid-carry left
+    # it there) carries it on from the grasp (``PickPlaceTask.held``: the skill plans it);
+    # off, such a task is refused as "object unavailable" (a policy that cannot resume).
+    resume_held: bool = False
 
     def __post_init__(self) -> None:
         if self.max_task_time <= 0:
@@ -213,18 +217,21 @@ class Executor:
             return refuse(
                 Refusal.PERSON_HOLDS, f"the person is holding or touching the {name}", index
             )
-        if place in ("gone", "gripper"):
+        if place == "gone" or (place == "gripper" and not self.config.resume_held):
             return refuse(Refusal.OBJECT_UNAVAILABLE, f"the {name} is {place}", index)
-        # A task that failed holding something (an e-stop mid-carry) left it in the gripper:
-        # the next task would open the fingers over whatever is below.
+        # A task that failed holding something (an e-stop mid-carry, the executor killed)
+        # left it in the gripper: the next task would open the fingers over whatever is
+        # below; a task for that very object carries it on from the grasp.
         held = next(
             (n for n in self.world.object_names() if self.world.place_of(n) == "gripper"), None
         )
-        if held is not None:
+        if held is not None and held != name:
             return refuse(Refusal.BUSY, f"the gripper still holds the {held}", index)
         if place == goal:
             return refuse(Refusal.SATISFIED, f"the {name} is already {task.location}", index)
-        spec = PickPlaceTask(name, self.world.half_extents(name), region, task.action)
+        spec = PickPlaceTask(
+            name, self.world.half_extents(name), region, task.action, held=held == name
+        )
         try:
             policy = self.policy_factory(spec)
         except (ValueError, RuntimeError) as exc:

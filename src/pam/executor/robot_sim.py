@@ -70,7 +70,7 @@ class RobotSimWorld:
                     self._pending.pop(name, None)
                     continue
                 since = self._pending.get(name)
-                if since is None or since[0] != place:
+                if since is None or since[0] != place or t < since[1]:  # or a new day
                     self._pending[name] = (place, t)
                 elif t - since[1] + 1e-9 >= self.settle_s:
                     self._places[name] = place

@@ -26,6 +26,9 @@ from pam.robot.route import BaseFrame, via_points
 from pam.robot.safety import Workspace
 from pam.robot.wrist import WRIST_MARGIN, choose_yaw
 
+HELD_REACH = 0.1  # m: farther from the TCP, an object is not in the hand (the grasp frame
+# sits up to a few cm below the TCP: the fingertips stay off the table)
+
 
 @dataclass(frozen=True)
 class PlaceRegion:
@@ -46,12 +49,16 @@ class PlaceRegion:
 
 @dataclass(frozen=True)
 class PickPlaceTask:
-    """Pick ``object_name`` (a box of ``half_extents`` m) and place it in ``region``."""
+    """Pick ``object_name`` (a box of ``half_extents`` m) and place it in ``region``.
+
+    ``held``: the gripper already holds it (a task that failed mid-carry left it there, as
+    after the executor was killed): the plan starts from the grasp the hand has."""
 
     object_name: str
     half_extents: tuple[float, float, float]
     region: PlaceRegion
     text: str = ""  # the catalogue's task string, for the log
+    held: bool = False
 
 
 @dataclass(frozen=True)
@@ -171,6 +178,8 @@ class PickPlaceSkill:
         if task.object_name not in obs["objects"]:
             return f"unknown object {task.object_name!r}"
         obj = obs["objects"][task.object_name]
+        if task.held:
+            return self._plan_held(obs, tcp)
         hx, hy, hz = task.half_extents
         # Close across the narrower horizontal side of the box.
         across = 2 * min(hx, hy)
@@ -205,10 +214,8 @@ class PickPlaceSkill:
         place = top_down(np.array([region.centre[0], region.centre[1], place_z]), yaw)
         over = top_down(np.array([region.centre[0], region.centre[1], carry_z]), yaw)
         retreat = top_down(place.position + [0, 0, cfg.approach_height], yaw)
-        if cfg.workspace is not None:
-            for name, pose in (("grasp", grasp), ("lift", lift), ("place", place), ("carry", over)):
-                if (why := cfg.workspace.violation(pose.position)) is not None:
-                    return f"workspace: the {name} pose is out of reach ({why})"
+        if (why := self._out_of_reach(grasp=grasp, lift=lift, place=place, carry=over)) is not None:
+            return why
         opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
         # The hand travels at the carry height, whatever it did before: from low (where the
         # last task left it) it rises first, clear of the objects standing on the way; lines
@@ -226,13 +233,61 @@ class PickPlaceSkill:
             self._move("descend", high, grasp, opened),
             self._hold("close", grasp, closed, cfg.close_time),
             self._move("lift", grasp, lift, closed),
-            *self._route("carry", lift, over, closed, base),
-            self._move("lower", over, place, closed),
-            self._hold("release", place, opened, cfg.open_time),
-            self._move("retreat", place, retreat, opened),
+            *self._carried(lift, over, place, retreat, base),
         ]
         self._segments[0].t0 = obs["time"]
         return None
+
+    def _plan_held(self, obs: Observation, tcp: Pose) -> str | None:
+        """Carry what the hand holds: rise to the carry height (the height it holds the
+        object at, if higher), carry, lower, release, retreat, keeping the hand's rotation;
+        the grasp is checked from the first observation on."""
+        cfg, task = self.config, self.task
+        obj = obs["objects"][task.object_name][:3]
+        self._grasp_offset = obj - tcp.position
+        away = float(np.linalg.norm(self._grasp_offset))
+        if away > HELD_REACH or obs["gripper_width"] < cfg.min_grasp_width:
+            return f"the {task.object_name} is not in the hand ({away * 100:.1f} cm from the TCP)"
+        region, hz = task.region, task.half_extents[2]
+        carry_z = max(tcp.position[2], region.centre[2] + hz + cfg.lift_height)
+        place_z = region.centre[2] + hz + cfg.place_clearance - self._grasp_offset[2]
+
+        def at(x: float, y: float, z: float) -> Pose:
+            return Pose(np.array([x, y, z]), tcp.quat)
+
+        lift = at(*tcp.position[:2], carry_z)
+        over = at(region.centre[0], region.centre[1], carry_z)
+        place = at(region.centre[0], region.centre[1], place_z)
+        retreat = at(region.centre[0], region.centre[1], place_z + cfg.approach_height)
+        if (why := self._out_of_reach(lift=lift, place=place, carry=over)) is not None:
+            return why
+        base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
+        self._segments = [
+            self._move("lift", tcp, lift, 0.0),
+            *self._carried(lift, over, place, retreat, base),
+        ]
+        self._segments[0].t0 = obs["time"]
+        return None
+
+    def _out_of_reach(self, **poses: Pose) -> str | None:
+        """Why one of the plan's poses is outside the workspace, or None."""
+        if self.config.workspace is not None:
+            for name, pose in poses.items():
+                if (why := self.config.workspace.violation(pose.position)) is not None:
+                    return f"workspace: the {name} pose is out of reach ({why})"
+        return None
+
+    def _carried(
+        self, lift: Pose, over: Pose, place: Pose, retreat: Pose, base: BaseFrame
+    ) -> list[_Segment]:
+        """From the lifted grasp: carry, lower, open, retreat."""
+        opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
+        return [
+            *self._route("carry", lift, over, closed, base),
+            self._move("lower", over, place, closed),
+            self._hold("release", place, opened, self.config.open_time),
+            self._move("retreat", place, retreat, opened),
+        ]
 
     def _move(self, name: str, start: Pose, end: Pose, width: float) -> _Segment:
         dist = float(np.linalg.norm(end.position - start.position))

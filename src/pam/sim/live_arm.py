@@ -49,12 +49,20 @@ from pam.sim.trials import desk_skill_config
 SETTLE_STEPS = 250  # 0.5 s of physics when the desk is built
 GRASP_TICKS = 2  # DeskSim ticks both fingers must hold an object before it is the robot's
 RELEASE_WAIT_S = 2.0  # s a released object may keep moving before its place is judged anyway
+# DeskSim ticks an object must be out of the fingers before its release is judged: a grasp
+# held still in the air (the watchdog's hold) can lose its 'gripper' look for one tick as
+# the fingers settle, and at rest it would be judged at once as fallen ('gone').
+RELEASE_TICKS = 2
 REST_SPEED = 0.02  # m/s: slower than this, a released object rests
 QUIET_SPEED = 2e-3  # rad/s or m/s: every joint slower than this counts as at rest
 ACTIVE_AFTER_S = 0.5  # s of physics after a new target or an object set down
 PARK_GAP = 0.3  # m between parked objects (out of the scene, no contacts)
 NEAR_TCP = 0.25  # m: only objects this close to the TCP can be in the gripper
 RESTING = ("storage", "trash", "desk", "near_person")
+# MuJoCo's soft contacts let a friction grasp creep: held still (the watchdog's hold after
+# the executor died), the cereal slid 4 cm in 20 s and fell after ~25 s. One no-slip
+# iteration holds it (6 mm of settling, then still for 60 s) for ~30% more CPU per step.
+NOSLIP_ITERATIONS = 1
 
 
 @dataclass
@@ -86,6 +94,7 @@ class LiveArm:
         self.desk: ArmDesk = build_arm_desk(w, crumple_wipes=True)
         d = self.desk
         self.model, self.data = d.model, d.data
+        d.model.opt.noslip_iterations = NOSLIP_ITERATIONS
         # Every object is tracked, also those outside the scene now (they may arrive).
         d.present = tuple(w.objects)
         self.view = DeskArmWorld(d, w)
@@ -110,6 +119,7 @@ class LiveArm:
         self._grip_ticks: dict[str, int] = {}
         self._picked: tuple[str, float] | None = None  # (object, time of the grasp)
         self._released_at: float | None = None
+        self._release_ticks = 0  # DeskSim ticks the held object has been out of the fingers
         self._active_until = 0.0
         for n, r in w.objects.items():
             self._set_kinematic(n, r.place in ("hand", "gone"))
@@ -275,7 +285,10 @@ class LiveArm:
             self._released_at = None
             return
         if self._released_at is None:
-            self._released_at = self.time
+            self._released_at, self._release_ticks = self.time, 0
+        self._release_ticks += 1
+        if self._release_ticks < RELEASE_TICKS:
+            return
         speed = float(np.linalg.norm(self.data.body(held).cvel[3:]))
         if speed > REST_SPEED and self.time - self._released_at < RELEASE_WAIT_S:
             return
