@@ -90,10 +90,10 @@ def _dispatch(ex: RemoteExecutor, bus: Bus, action: str, index: int, until: floa
     return status
 
 
-def _start(spawn, hub_port: int, out: Path | None = None):
-    """robot_sim (day 1, seed 0, rate 8) and the executor service, with the test's client
-    and its status stream: (robot_sim, executor, its port, client, stream)."""
-    sim = _sim(spawn, hub_port, rate="8", steps=1800, out=out)
+def _start(spawn, hub_port: int, out: Path | None = None, rate: str = "8"):
+    """robot_sim (day 1, seed 0) and the executor service, with the test's client and its
+    status stream: (robot_sim, executor, its port, client, stream)."""
+    sim = _sim(spawn, hub_port, rate=rate, steps=1800, out=out)
     port = free_port()
     exe = _executor(spawn, hub_port, port)
     ex = _client(port, exe)
