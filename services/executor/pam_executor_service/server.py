@@ -99,8 +99,9 @@ class ExecutorServer(GrpcServer):
             runtime = RobotSimRuntime(session, config.robot, world, clock=clock)
             factory = sim_policy_factory
             ready = lambda tick: executor.idle or clock.waiting_past(tick.now.t_s)  # noqa: E731
+        bus = config.arm == "bus"  # the skill drives the physical arm: it can resume a grasp
         settings = ExecutorConfig(
-            max_task_time=config.max_task_time, success_on_release=config.arm == "bus"
+            max_task_time=config.max_task_time, success_on_release=bus, resume_held=bus
         )
         executor = Executor(builtin_catalog(config.scenario), world, runtime, factory, settings)
         self._lockstep = Participant(
