@@ -177,9 +177,11 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--db", choices=("postgres", "sqlite"), default="postgres")
-    parser.add_argument("--writers", type=int, default=100, help="writer threads, one key each")
+    parser.add_argument(
+        "--writers", type=int, default=100, help="writer threads, one key each (0: skip)"
+    )
     parser.add_argument("--seconds", type=float, default=10.0, help="how long the writers run")
-    parser.add_argument("--watchers", type=int, default=100, help="watch streams")
+    parser.add_argument("--watchers", type=int, default=100, help="watch streams (0: skip)")
     parser.add_argument("--writes", type=int, default=50, help="writes the watchers see")
     parser.add_argument("--rounds", type=int, default=50, help="kill -9 rounds (0: skip)")
     args = parser.parse_args(argv)
@@ -197,23 +199,26 @@ def main(argv: list[str] | None = None) -> int:
             dbs, replicas = [tmp / f"{n}.db" for n in ("writers", "watch", "kill")], 1
         print(f"memory service on {args.db}, {replicas} replica(s) per database")
 
-        servers = [stack.enter_context(ServiceProcess(dbs[0])) for _ in range(replicas)]
-        rate, lost, dup = writers([s.address for s in servers], args.writers, args.seconds)
-        print(
-            f"  {args.writers} writers on {args.writers} keys, {args.seconds:.0f} s:"
-            f" {rate:7.0f} updates/s   lost {lost}   duplicated {dup}   (target >= 500, 0, 0)"
-        )
-        # each open watch holds one of a replica's worker threads
-        workers = str(args.watchers // replicas + 16)
-        servers = [
-            stack.enter_context(ServiceProcess(dbs[1], "--max-workers", workers))
-            for _ in range(replicas)
-        ]
-        ms = [d * 1e3 for d in watchers([s.address for s in servers], args.watchers, args.writes)]
-        print(
-            f"  {args.watchers} watchers x {args.writes} writes: p50 {_pct(ms, 0.5):6.2f} ms"
-            f"   p99 {_pct(ms, 0.99):6.2f} ms   ({len(ms)} events; target p99 <= 20 ms)"
-        )
+        if args.writers:
+            servers = [stack.enter_context(ServiceProcess(dbs[0])) for _ in range(replicas)]
+            rate, lost, dup = writers([s.address for s in servers], args.writers, args.seconds)
+            print(
+                f"  {args.writers} writers on {args.writers} keys, {args.seconds:.0f} s:"
+                f" {rate:7.0f} updates/s   lost {lost}   duplicated {dup}   (target >= 500, 0, 0)"
+            )
+        if args.watchers:
+            # each open watch holds one of a replica's worker threads
+            workers = str(args.watchers // replicas + 16)
+            servers = [
+                stack.enter_context(ServiceProcess(dbs[1], "--max-workers", workers))
+                for _ in range(replicas)
+            ]
+            addrs = [s.address for s in servers]
+            ms = [d * 1e3 for d in watchers(addrs, args.watchers, args.writes)]
+            print(
+                f"  {args.watchers} watchers x {args.writes} writes: p50 {_pct(ms, 0.5):6.2f} ms"
+                f"   p99 {_pct(ms, 0.99):6.2f} ms   ({len(ms)} events; target p99 <= 20 ms)"
+            )
         if args.rounds:
             total, lost = kill_rounds(dbs[2], args.rounds)
             print(
