@@ -15,6 +15,7 @@ import json
 import re
 import shutil
 import threading
+import time
 from pathlib import Path
 
 import zenoh
@@ -95,6 +96,21 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _ask(session: zenoh.Session, base: str, timeout_s: float) -> tuple[dict[str, bytes], list]:
+    """One query for a day: the files that came (by relative path) and the error replies."""
+    got: dict[str, bytes] = {}
+    errors: list[str] = []
+    replies = session.get(
+        base + "/**", consolidation=zenoh.ConsolidationMode.NONE, timeout=timeout_s
+    )
+    for reply in replies:
+        if reply.ok is not None:
+            got[str(reply.ok.key_expr).removeprefix(base + "/")] = reply.ok.payload.to_bytes()
+        else:
+            errors.append(reply.err.payload.to_string())
+    return got, errors
+
+
 def fetch_day(
     session: zenoh.Session, robot: str, day_dir: str, dest: Path, timeout_s: float = 60.0
 ) -> Path:
@@ -102,19 +118,12 @@ def fetch_day(
     if not DAY_DIR.fullmatch(day_dir):
         raise TransferError(f"{day_dir!r} is not a day folder name (day_NN)")
     base = recording_key(robot, day_dir)
-    got: dict[str, bytes] = {}
-    errors: list[str] = []
-    replies = session.get(
-        base + "/**",
-        consolidation=zenoh.ConsolidationMode.NONE,
-        timeout=timeout_s,
-    )
-    for reply in replies:
-        if reply.ok is not None:
-            rel = str(reply.ok.key_expr).removeprefix(base + "/")
-            got[rel] = reply.ok.payload.to_bytes()
-        else:
-            errors.append(reply.err.payload.to_string())
+    deadline = time.monotonic() + timeout_s
+    while True:  # a camera that has just started may not be known to the bus yet: ask again
+        got, errors = _ask(session, base, max(0.1, deadline - time.monotonic()))
+        if got or errors or time.monotonic() >= deadline:
+            break
+        time.sleep(0.2)
     if MANIFEST not in got:
         why = "; ".join(errors) or f"no reply within {timeout_s:.0f} s"
         raise TransferError(f"cannot fetch {base}: {why}")
