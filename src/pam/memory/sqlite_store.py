@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import sqlite3
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
@@ -93,6 +94,20 @@ def _utcnow() -> datetime:
     return datetime.now(UTC)
 
 
+def _wal(db: sqlite3.Connection, tries: int = 50) -> str:
+    """Switch to WAL; the journal mode the file has. Two processes opening a new file at once
+    can see 'database is locked' here, which the busy timeout does not always cover, so
+    this asks again for up to about 5 s."""
+    for attempt in range(tries):
+        try:
+            return db.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc) or attempt == tries - 1:
+                raise
+            time.sleep(0.1)
+    raise AssertionError("unreachable")
+
+
 class SqliteMemoryStore:
     """A ``MemoryStore`` on the SQLite file at ``path`` (created if absent); thread-safe."""
 
@@ -103,7 +118,8 @@ class SqliteMemoryStore:
         self._changed = threading.Condition(self._lock)
         self._closed = False
         self._db = sqlite3.connect(str(self.path), isolation_level=None, check_same_thread=False)
-        mode = self._db.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+        self._db.execute("PRAGMA busy_timeout=5000")
+        mode = _wal(self._db)
         if mode.lower() != "wal":
             raise StoreError(f"{self.path}: cannot use WAL journal mode (got {mode!r})")
         self._db.execute("PRAGMA synchronous=FULL")
