@@ -24,8 +24,9 @@ import pytest
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, open_session, subscribe
 from pam.demo.processes import Proc, pam_cmd
+from pam.demo.stack import _wait_version
 from pam.memory.client import RemoteMemoryStore
-from pam.memory.store import MemoryKey, NotFound
+from pam.memory.store import MemoryKey
 from pam.v1 import decision_pb2
 from tests.netns import Network
 
@@ -172,16 +173,7 @@ class Lab:
 
 
 def _wait_reflected(store: RemoteMemoryStore, day: int, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            reasons = [v.reason for v in store.history(KEY)]
-            if f"reflection after day {day}" in reasons:
-                return True
-        except NotFound:
-            pass
-        time.sleep(0.5)
-    return False
+    return _wait_version(store, KEY, f"reflection after day {day}", timeout)
 
 
 def test_a_day_on_four_hosts_and_a_pulled_cable(tmp_path: Path) -> None:

@@ -237,7 +237,6 @@ class PostgresMemoryStore:
         self, key: MemoryKey, memory: Memory, *, author: Author = "person", reason: str = ""
     ) -> MemoryVersion:
         author, reason = check_author(author), check_reason(reason)
-        check_memory(memory)
 
         def tx(conn: Any) -> MemoryVersion:
             row = conn.execute(
@@ -295,7 +294,6 @@ class PostgresMemoryStore:
     ) -> MemoryVersion:
         author, reason = check_author(author), check_reason(reason)
         check_version(expected_version, "expected_version")
-        check_memory(memory)
 
         def tx(conn: Any) -> MemoryVersion:
             mid, _, latest = self._require(conn, key, lock=True)
