@@ -18,6 +18,9 @@
 ARG BASE=python:3.12-slim
 FROM ${BASE} AS base
 ARG EXTRAS=sim,embed
+# Every layer of ours carries this label, so that deploy/compose_smoke.py can remove the
+# untagged images an earlier build left (each dependency change leaves a ~7 GB layer).
+LABEL org.pam.project=pam
 ENV PYTHONUNBUFFERED=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ROOT_USER_ACTION=ignore \
     MUJOCO_GL=egl HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1
 # EGL for headless MuJoCo renders (robot_sim), with Mesa's software renderer for a machine

@@ -201,6 +201,26 @@ def recordings(eng: Engine) -> list[str]:
     return sorted(str(p.relative_to(base)) for p in base.rglob("*") if p.is_file())
 
 
+NEED_GIB = 22
+
+
+def prune_ours(eng: Engine) -> None:
+    """Remove the untagged images of earlier builds of this project (label in the Dockerfile)."""
+    out = eng("image", "prune", "-f", "--filter", "label=org.pam.project=pam", check=False)
+    if gone := [ln for ln in out.splitlines() if ln.strip()]:
+        say(f"   removed {len(gone)} untagged image(s) of earlier builds")
+
+
+def free_gib(eng: Engine) -> tuple[str, float]:
+    """Where the engine keeps its layers, and the GiB free there."""
+    fmt = "{{.Store.GraphRoot}}" if eng.kind == "podman" else "{{.DockerRootDir}}"
+    where = eng("info", "--format", fmt, check=False).strip() or "/"
+    path = Path(where)
+    while not path.exists():
+        path = path.parent
+    return where, shutil.disk_usage(path).free / 2**30
+
+
 def smoke(args: argparse.Namespace, eng: Engine) -> None:
     env = eng.env
     if not args.base:
@@ -216,10 +236,26 @@ def smoke(args: argparse.Namespace, eng: Engine) -> None:
         raise NoEngine(f"{eng.kind} cannot start a container from {base}: "
                        f"{(probe.stderr.strip().splitlines() or [''])[-1]}")  # fmt: skip
     with Step("build the image"):
-        eng("build", "-f", str(DEPLOY / "Dockerfile"), "--target", "base", "--build-arg", f"BASE={base}",
-            "-t", env["PAM_IMAGE"], str(ROOT), timeout=3600)  # fmt: skip
+        prune_ours(eng)
+        free = free_gib(eng)
+        say(f"   {free[1]:.1f} GiB free under {free[0]}")
+        try:
+            # --force-rm: a failed step's working container goes too (else it keeps its layer,
+            # ~7 GB for the dependency step, on disk until someone removes it by hand)
+            eng("build", "--force-rm", "-f", str(DEPLOY / "Dockerfile"), "--target", "base",
+                "--build-arg", f"BASE={base}", "-t", env["PAM_IMAGE"], str(ROOT), timeout=3600)  # fmt: skip
+        except Failed as exc:
+            if "no space left on device" in str(exc):
+                where, left = free_gib(eng)
+                raise Failed(
+                    f"the build ran out of disk ({left:.1f} GiB free under {where} now, "
+                    f"{free[1]:.1f} before): rebuilding the dependency layer needs about "
+                    f"{NEED_GIB} GiB (the layer, its copy while committed, and the image)"
+                ) from None
+            raise
         size = eng("image", "inspect", "--format", "{{.Size}}", env["PAM_IMAGE"]).strip()
         say(f"   {env['PAM_IMAGE']}: {int(size) / 1e9:.2f} GB")
+        prune_ours(eng)  # the image this build replaced, now untagged
     certs = Path(tempfile.mkdtemp(prefix="pam-certs-"))
     empty = Path(tempfile.mkdtemp(prefix="pam-nocerts-"))
     run([str(DEPLOY / "zenoh/make_certs.sh"), "zenoh"], env={**env, "PAM_CERTS_DIR": str(certs)})
