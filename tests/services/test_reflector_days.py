@@ -155,7 +155,7 @@ def test_a_recording_on_another_host_is_fetched_over_the_bus(sim_day: Path, tmp_
     reflector_cfg = ZenohConfig(connect=(f"tcp/127.0.0.1:{port}",))
     with open_session(camera_cfg) as camera, open_session(reflector_cfg) as bus:
         server = RecordingServer(camera, "desk", sim_day.parent)
-        s = service("embedded")
+        s = service("embedded", fetch_timeout_s=20.0)
         s.session = bus
         elsewhere = msg(1, f"/camera-host/recordings/{sim_day.name}", "fb")
         end = s.fetched(elsewhere, tmp_path)
@@ -164,5 +164,7 @@ def test_a_recording_on_another_host_is_fetched_over_the_bus(sim_day: Path, tmp_
         assert Path(end.recording_dir) == tmp_path / sim_day.name
         here = load_day(Path(end.recording_dir), check_frames=False).observation()
         assert here == load_day(sim_day, check_frames=False).observation()
+        s = service("embedded", fetch_timeout_s=1.5)  # nobody serves day 2: no need to wait long
+        s.session = bus
         assert s.fetched(msg(2, "/camera-host/recordings/day_02"), tmp_path) is None
     assert "day 2: /camera-host/recordings/day_02 is not on this host" in caplog.text

@@ -80,7 +80,7 @@ def test_frames_decisions_tasks_and_a_new_memory(stack):
     store.close()
 
 
-@pytest.mark.parametrize("stack", [(4.0, 2400)], indirect=True)  # a 60 s (wall) day
+@pytest.mark.parametrize("stack", [(4.0, 1500)], indirect=True)  # a 37 s (wall) day
 def test_services_killed_mid_day_come_back(stack):
     store, key = start_day(stack)
     log = DecisionLog()

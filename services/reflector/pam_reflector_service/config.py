@@ -32,6 +32,8 @@ class ReflectorServiceConfig:
     # With days_from 'camera': how long to wait for the other end-of-day message (day/end or
     # the camera's recording) once one came, before reflecting with what there is.
     join_wait_s: float = 30.0
+    # A recording that is not on this host: how long to ask the camera for it over the bus.
+    fetch_timeout_s: float = 60.0
 
     def __post_init__(self) -> None:
         if self.memory_tls_ca is not None and not Path(self.memory_tls_ca).is_file():
