@@ -756,6 +756,44 @@ def _argument_cases() -> list[Case]:
             ("serve reflector", "base_url must start with http://"),
         ),
         Case(
+            "serve-reflector:serve-empty-user",
+            lambda t, d: [
+                "serve",
+                "reflector",
+                "--memory-addr",
+                "127.0.0.1:1",
+                "--serve",
+                "desk1::scenario_a",
+            ],  # fmt: skip
+            ("serve reflector", "--serve wants ROBOT[:USER[:ROUTINE]], got 'desk1::scenario_a'"),
+        ),
+        Case(
+            "serve-reflector:serve-twice",
+            lambda t, d: [
+                "serve",
+                "reflector",
+                "--memory-addr",
+                "127.0.0.1:1",
+                "--serve",
+                "desk1:a",
+                "--serve",
+                "desk1:b",
+            ],  # fmt: skip
+            ("serve reflector", "--serve names robot 'desk1' twice"),
+        ),
+        Case(
+            "serve-reflector:serve-unknown-routine",
+            lambda t, d: [
+                "serve",
+                "reflector",
+                "--memory-addr",
+                "127.0.0.1:1",
+                "--serve",
+                "desk1:a:no_such",
+            ],  # fmt: skip
+            ("serve reflector", "no_such"),
+        ),
+        Case(
             "reflect:out-under-a-file",
             lambda t, d: [
                 "reflect",

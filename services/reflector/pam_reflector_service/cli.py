@@ -11,14 +11,35 @@ from pam.cli.service import service_main, serving
 from pam_reflector_service.config import ReflectorServiceConfig
 
 
-def config_from_args(args: argparse.Namespace) -> ReflectorServiceConfig:
-    """The validated config the flags describe (ValueError naming the bad value)."""
+def config_from_args(args: argparse.Namespace) -> list[ReflectorServiceConfig]:
+    """The validated configs the flags describe, one per robot served (ValueError naming the
+    bad value)."""
+    served = [parse_serve(s, args.memory_user, args.routine) for s in args.serve or ()]
+    robots = [robot for robot, _, _ in served]
+    if dup := sorted({r for r in robots if robots.count(r) > 1}):
+        raise ValueError(f"--serve names robot {dup[0]!r} twice")
+    served = served or [(args.robot, args.memory_user, args.routine)]
+    return [_config(args, robot, user, routine) for robot, user, routine in served]
+
+
+def parse_serve(text: str, user: str, routine: str) -> tuple[str, str, str]:
+    """``ROBOT[:USER[:ROUTINE]]`` (the missing parts from --memory-user and --routine)."""
+    parts = text.split(":", 2)
+    if not parts[0] or any(not p for p in parts[1:]):
+        raise ValueError(f"--serve wants ROBOT[:USER[:ROUTINE]], got {text!r}")
+    parts += [user, routine][len(parts) - 1 :]
+    return parts[0], parts[1], parts[2]
+
+
+def _config(
+    args: argparse.Namespace, robot: str, user: str, routine: str
+) -> ReflectorServiceConfig:
     return ReflectorServiceConfig(
         memory_addr=args.memory_addr,
         memory_tls_ca=args.memory_tls_ca,
-        routine=args.routine,
-        robot=args.robot,
-        memory_user=args.memory_user,
+        routine=routine,
+        robot=robot,
+        memory_user=user,
         memory_name=args.memory_name,
         kind=args.kind,
         backend=args.backend,
@@ -33,11 +54,11 @@ def config_from_args(args: argparse.Namespace) -> ReflectorServiceConfig:
     )
 
 
-def _run(config: ReflectorServiceConfig) -> int:
-    from pam_reflector_service.service import ReflectorService
+def _run(configs: list[ReflectorServiceConfig]) -> int:
+    from pam_reflector_service.service import serve_robots
 
     with stop_on_signals() as stop:
-        return ReflectorService(config, stop).run()
+        return serve_robots(configs, stop)
 
 
 def register(services: argparse._SubParsersAction) -> None:
@@ -53,7 +74,9 @@ def register(services: argparse._SubParsersAction) -> None:
             "dispatched decisions and the person's feedback) and write the new memory version "
             "through the memory service, author 'reflector'."
         ),
-        epilog="example:\n  pam serve reflector --memory-addr 127.0.0.1:50051 --kind fsm",
+        epilog="examples:\n  pam serve reflector --memory-addr 127.0.0.1:50051 --kind fsm\n"
+        "  pam serve reflector --memory-addr 127.0.0.1:50051 --serve desk1:alice:scenario_a "
+        "--serve desk2:bob:scenario_b",
     )
     p.add_argument("--memory-addr", required=True, metavar="HOST:PORT", help="memory service")
     p.add_argument(
@@ -96,6 +119,14 @@ def register(services: argparse._SubParsersAction) -> None:
         help="with --days-from camera: how long to wait for a day's other end-of-day message "
         "(robot_sim's day/end or the camera's recording) before reflecting without it "
         "(default %(default)s)",
+    )
+    p.add_argument(
+        "--serve",
+        action="append",
+        metavar="ROBOT[:USER[:ROUTINE]]",
+        help="reflect for this robot into this person's memory (repeat for each robot: one "
+        "reflector serves several; USER and ROUTINE default to --memory-user and --routine). "
+        "Without it: --robot alone",
     )
     add_zenoh_arguments(p)
     p.set_defaults(

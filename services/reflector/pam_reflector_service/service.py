@@ -23,6 +23,7 @@ import logging
 import shutil
 import tempfile
 import threading
+from functools import partial
 from pathlib import Path
 
 import zenoh
@@ -37,6 +38,7 @@ from pam.memory import diff
 from pam.memory.store import MemoryKey, MemoryStore, NotFound, StoreError, VersionConflict
 from pam.perception import RobotOutcome
 from pam.sim.routine import load_routine
+from pam.threads import run_together
 from pam.v1 import decision_pb2
 from pam_reflector_service.config import ReflectorServiceConfig
 from pam_reflector_service.days import DayJoin, FinishedDay
@@ -223,7 +225,9 @@ class ReflectorService:
         if folder.is_dir() or self.session is None:
             return end
         try:
-            local = fetch_day(self.session, self.config.robot, folder.name, into)
+            local = fetch_day(
+                self.session, self.config.robot, folder.name, into, self.config.fetch_timeout_s
+            )
         except TransferError as exc:
             log.error("day %d: %s is not on this host: %s", end.time.day, folder, exc)
             return None
@@ -235,38 +239,42 @@ class ReflectorService:
         return copy
 
     def run(self) -> int:
+        with open_session(self.config.zenoh) as session:
+            return self.serve(session)
+
+    def serve(self, session: zenoh.Session) -> int:
+        """Reflect this robot's days until stopped (or ``max_days``), on an open session."""
         c = self.config
-        with open_session(c.zenoh) as session:
-            self.session = session
-            # Where recordings from another host are fetched to (each removed once reflected).
-            self._fetch_dir = Path(tempfile.mkdtemp(prefix="pam-reflector-"))
-            subs = [
+        self.session = session
+        # Where recordings from another host are fetched to (each removed once reflected).
+        self._fetch_dir = Path(tempfile.mkdtemp(prefix="pam-reflector-"))
+        subs = [
+            subscribe(
+                session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
+            ),
+            subscribe(session, keys.DAY_END.key(c.robot), decision_pb2.DayEnd, self.days.end),
+        ]
+        if c.days_from == "camera":
+            subs.append(
                 subscribe(
-                    session, keys.DECISION.key(c.robot), decision_pb2.Decision, self._on_decision
-                ),
-                subscribe(session, keys.DAY_END.key(c.robot), decision_pb2.DayEnd, self.days.end),
-            ]
-            if c.days_from == "camera":
-                subs.append(
-                    subscribe(
-                        session,
-                        CAMERA_DAY_RECORDED.key(c.robot),
-                        decision_pb2.DayEnd,
-                        self.days.recorded,
-                    )
+                    session,
+                    CAMERA_DAY_RECORDED.key(c.robot),
+                    decision_pb2.DayEnd,
+                    self.days.recorded,
                 )
-            token = declare_health(session, c.robot, "reflector")
-            print(
-                f"reflector service running for robot {c.robot!r} ({c.backend}, {c.kind})",
-                flush=True,
             )
-            try:
-                self._serve_days()
-            finally:
-                shutil.rmtree(self._fetch_dir, ignore_errors=True)
-                token.undeclare()
-                for s in subs:
-                    s.undeclare()
+        token = declare_health(session, c.robot, "reflector")
+        print(
+            f"reflector service running for robot {c.robot!r} ({c.backend}, {c.kind})",
+            flush=True,
+        )
+        try:
+            self._serve_days()
+        finally:
+            shutil.rmtree(self._fetch_dir, ignore_errors=True)
+            token.undeclare()
+            for s in subs:
+                s.undeclare()
         return 0
 
     def _serve_days(self) -> None:
@@ -286,3 +294,16 @@ class ReflectorService:
                     shutil.rmtree(end.recording_dir, ignore_errors=True)  # the camera keeps it
                 if c.max_days and self.reflected >= c.max_days:
                     return
+
+
+def serve_robots(configs: list[ReflectorServiceConfig], stop: threading.Event) -> int:
+    """One reflector for several robots: one Zenoh session, one ``ReflectorService`` per
+    robot (its own person's memory and routine), each in its own thread. Returns when all
+    are done (``max_days``) or ``stop`` is set; if one fails, the others are stopped too."""
+    if len(configs) == 1:
+        return ReflectorService(configs[0], stop).run()
+    services = [ReflectorService(c, stop) for c in configs]
+    with open_session(configs[0].zenoh) as session:
+        jobs = {f"reflector-{s.config.robot}": partial(s.serve, session) for s in services}
+        run_together(jobs, on_failure=stop.set)
+    return 0

@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from pam.cli.errors import EXIT_SERVER, CliError
+from pam.cli.errors import EXIT_SERVER, EXIT_USAGE, CliError
 from pam.opengl import HELP as HEADLESS_HELP
 
 
@@ -61,6 +61,32 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the live stack's arm: robot_sim's scripted arm (default, fast) or the FR3 in "
         "MuJoCo with the OSC, driven by the executor over the bus (ArmCommand/RobotState)",
     )
+    p.add_argument(
+        "--robots",
+        type=int,
+        default=1,
+        metavar="N",
+        help="desks side by side on one bus (default 1): robots demo1..demoN, each with its own "
+        "robot_sim, camera, predictor, executor and dashboard under pam/<robot>/..., helping its "
+        "own person (users demo1..demoN, one memory each); one router, one memory service (two "
+        "replicas on PostgreSQL) and one reflector serve them all",
+    )
+    p.add_argument(
+        "--routine",
+        default="scenario_a",
+        metavar="NAME[,NAME...]",
+        help="the live stack's routine, or one per robot in turn (default %(default)s), e.g. "
+        "--robots 2 --routine scenario_a,scenario_b",
+    )
+    p.add_argument(
+        "--db",
+        default="auto",
+        metavar="auto|sqlite|postgres|URL",
+        help="the memory service's database: a SQLite file in --out, a throwaway local "
+        "PostgreSQL cluster (needs PostgreSQL's server programs, e.g. Debian's 'postgresql'), "
+        "or your server's postgresql:// URL; auto (default): PostgreSQL for several robots "
+        "where its programs are found, else SQLite",
+    )
     p.add_argument("--eval-seeds", type=int, default=3, help="seeds of the evaluation (default 3)")
     p.add_argument(
         "--vlm-url",
@@ -83,7 +109,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
     if not args.skip_stack:
         from pam.demo.stack import DemoConfig
         from pam.demo.stack import run as run_stack
@@ -91,32 +116,47 @@ def run(args: argparse.Namespace) -> int:
         rate = args.rate if args.rate is not None else (20.0 if args.free_running else 0.0)
         pace = f"{rate:g}x real time" if rate else "full speed"
         clock = "free-running clock" if args.free_running else "lockstep"
-        print(
-            f"== Part 1: the live stack, {args.days} days of scenario_a ({clock}, {pace})",
-            flush=True,
-        )
         t0 = time.monotonic()
         try:
-            run_stack(
-                DemoConfig(
-                    out=out / "stack",
-                    days=args.days,
-                    rate=rate,
-                    lockstep=not args.free_running,
-                    perception=args.perception,
-                    backend="vlm" if args.vlm_url else "embedded",
-                    vlm_url=args.vlm_url or DemoConfig.vlm_url,
-                    vlm_model=args.vlm_model,
-                    gate=args.gate,
-                    arm=args.arm,
-                ),
-                echo=lambda s: print(s, flush=True),
+            cfg = DemoConfig(
+                out=out / "stack",
+                days=args.days,
+                rate=rate,
+                lockstep=not args.free_running,
+                perception=args.perception,
+                backend="vlm" if args.vlm_url else "embedded",
+                vlm_url=args.vlm_url or DemoConfig.vlm_url,
+                vlm_model=args.vlm_model,
+                gate=args.gate,
+                arm=args.arm,
+                routine=args.routine,
+                robots=args.robots,
+                db=args.db,
             )
+            from pam.demo.stack import desks
+            from pam.sim.routine import load_routine
+
+            for routine in {d.routine for d in desks(cfg)}:
+                load_routine(routine)  # an unknown name or a bad file: said now, not mid-day
+        except (ValueError, KeyError, FileNotFoundError) as exc:
+            why = exc.args[0] if isinstance(exc, KeyError) else exc
+            raise CliError(f"demo: {why}", EXIT_USAGE) from None
+        out.mkdir(parents=True, exist_ok=True)
+        robots = f", {args.robots} robots" if args.robots > 1 else ""
+        print(
+            f"== Part 1: the live stack, {args.days} days of {args.routine} ({clock}, {pace}{robots})",
+            flush=True,
+        )
+        try:
+            run_stack(cfg, echo=lambda s: print(s, flush=True))
         except RuntimeError as exc:
             raise CliError(f"demo: {exc}", EXIT_SERVER) from None
-        print(f"   {time.monotonic() - t0:.0f} s; logs in {out / 'stack' / 'logs'}, rerun recording "
-              f"{out / 'stack' / 'demo.rrd'} (open with `rerun {out / 'stack' / 'demo.rrd'}`)", flush=True)  # fmt: skip
+        rrds = sorted((out / "stack").glob("demo*.rrd"))
+        shown = ", ".join(str(r) for r in rrds) or "none"
+        print(f"   {time.monotonic() - t0:.0f} s; logs in {out / 'stack' / 'logs'}, rerun "
+              f"recording {shown} (open with `rerun FILE`)", flush=True)  # fmt: skip
     if not args.skip_eval:
+        out.mkdir(parents=True, exist_ok=True)
         print(
             f"\n== Part 2: the paper's evaluation ({args.eval_seeds} seeds, all conditions)",
             flush=True,
