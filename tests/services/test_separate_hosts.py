@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from pam.bus import keys
-from pam.bus.session import ZenohConfig, open_session, subscribe
+from pam.bus.session import RECONNECT, ZenohConfig, open_session, subscribe
 from pam.demo.processes import Proc, pam_cmd
 from pam.demo.stack import _wait_version
 from pam.memory.client import RemoteMemoryStore
@@ -74,6 +74,7 @@ def _zenoh_client(folder: Path, hub_ip: str, name: str) -> Path:
             "endpoints": [f"tls/{hub_ip}:7448"],
             "timeout_ms": {"router": -1, "peer": -1, "client": -1},
             "exit_on_failure": never,
+            "retry": RECONNECT,  # as deploy/zenoh/client.json5: back within a second
         },
         "transport": {
             "link": {
@@ -195,7 +196,7 @@ def test_a_day_on_four_hosts_and_a_pulled_cable(tmp_path: Path) -> None:
             night = (tmp_path / "logs/reflector.log").read_text()
             assert "day 1: fetched day_01 over the bus" in night, night[-2000:]
 
-            sim = lab.day(2, 1500)  # 15 s of wall time: the cut, and 8 s after it
+            sim = lab.day(2, 1000)  # 10 s of wall time at least: the cut, and 4 s or more after it
             deadline = time.monotonic() + 60
             while not any(d == 2 for _, d, _ in decisions) and time.monotonic() < deadline:
                 time.sleep(0.2)

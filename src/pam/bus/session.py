@@ -27,6 +27,11 @@ from pam.datafile import DataFileError
 MODES = ("peer", "client", "router")
 
 
+# A lost link is tried again every second at most (Zenoh's default backs off to 4 s), so a
+# service whose network came back is on the bus again within about a second.
+RECONNECT = {"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}
+
+
 @dataclass(frozen=True)
 class ZenohConfig:
     """How a service joins the bus."""
@@ -56,6 +61,8 @@ class ZenohConfig:
         cfg.insert_json5("mode", json.dumps(self.mode))
         cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
         cfg.insert_json5("transport/link/tx/lease", json.dumps(self.lease_ms))
+        if not self.config_file:  # (a file says how it wants to reconnect)
+            cfg.insert_json5("connect/retry", json.dumps(RECONNECT))
         if self.connect:
             cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
         if self.listen:
