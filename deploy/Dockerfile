@@ -46,9 +46,10 @@ COPY README.md ./
 COPY src ./src
 RUN pip install --no-cache-dir --no-deps --no-build-isolation . && rm -rf build
 # Every service package present in the tree (memory, robot_sim, camera, executor,
-# predictor, reflector); each is a thin package that depends only on pam.
+# predictor, reflector), each a thin package over pam, with what a service needs beyond
+# pam (the memory service's PostgreSQL driver: a few MB, from the pip cache on a rebuild).
 COPY services ./services
-RUN pip install --no-cache-dir --no-deps --no-build-isolation \
+RUN --mount=type=cache,target=/root/.cache/pip pip install --no-build-isolation \
       $(for s in services/*/; do [ -f "$s/pyproject.toml" ] && echo "$s"; done) \
     && rm -rf services/*/build
 RUN useradd --create-home --uid 10001 pam && mkdir -p /data /runs && chown pam /data /runs

@@ -264,9 +264,11 @@ services:
   # machines share one store (services/memory/README.md):
   #   PAM_PG_PASSWORD=... PAM_MEMORY_DB=postgresql://pam:...@postgres:5432/pam \
   #       docker compose --profile postgres up
-  # Not published on the host: only the compose network reaches it.
+  # Not published on the host: only the compose network reaches it. Offline (no image
+  # registry), PAM_PG_IMAGE=localhost/pam-postgres, built from Debian's packages by
+  # deploy/postgres/Dockerfile, reads the same variables.
   postgres:
-    image: docker.io/library/postgres:16-bookworm
+    image: ${PAM_PG_IMAGE:-docker.io/library/postgres:16-bookworm}
     profiles: [postgres]
     restart: unless-stopped
     stop_grace_period: 30s

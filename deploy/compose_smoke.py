@@ -7,7 +7,10 @@ taken on the host: the engine refuses to start it, its line printed too); bring 
 up in depends_on order, waiting for every health check; one simulated day, killing the
 predictor's container (SIGKILL) mid-day: it is restarted and healthy again and the day goes
 on; the reflector wrote a new memory version and the day's recording is in the ``runs``
-volume; ``compose stop`` (SIGTERM): every container exited 0; ``compose down -v``.
+volume; ``compose stop`` (SIGTERM): every container exited 0; then the memory service on
+the 'postgres' profile's database (the PostgreSQL image built from Debian's packages,
+deploy/postgres): three versions written through it survive a kill -9 of PostgreSQL and a
+``down``/``up`` (skip with --no-postgres); ``compose down -v``.
 
 Engines: podman with podman-compose, or docker with docker compose. Exit 0 when every step
 passed, 1 when a check failed (with its reason), 2 for bad usage, 3 when the engine
@@ -307,6 +310,66 @@ def smoke(args: argparse.Namespace, eng: Engine) -> None:
                 bad.append(f"{s} exited {st.get('ExitCode')}: {eng.last_line(s)}")
         if bad:
             raise Failed("; ".join(bad))
+    if not args.no_postgres:
+        postgres_phase(eng, base)
+
+
+PG_IMAGE = "localhost/pam-postgres:latest"
+
+
+def postgres_phase(eng: Engine, base: str) -> None:
+    """The memory service on the 'postgres' profile's database: versions written through
+    it survive a kill -9 of PostgreSQL (the service reconnects) and a down/up of both
+    (the pg-data volume)."""
+    with Step("build the PostgreSQL image (deploy/postgres)"):
+        eng("build", "--force-rm", "-f", str(DEPLOY / "postgres/Dockerfile"), "--build-arg",
+            f"BASE={base}", "-t", PG_IMAGE, str(DEPLOY / "postgres"), timeout=1800)  # fmt: skip
+        prune_ours(eng)
+    password = os.urandom(12).hex()
+    pg_env = {"PAM_PG_IMAGE": PG_IMAGE, "PAM_PG_PASSWORD": password,
+              "PAM_MEMORY_DB": f"postgresql://pam:{password}@postgres:5432/pam"}  # fmt: skip
+    eng.env.update(pg_env)
+    user = "pg-smoke"
+    memory_file = ROOT / "examples/memories/fsm_day5.yaml"
+
+    def up() -> None:
+        for s in ("postgres", "memory"):
+            eng.compose("--profile", "postgres", "up", "-d", "--no-deps", s)
+            wait_for(f"{s} to be healthy", lambda s=s: eng.healthy(s), 180)
+
+    def put() -> None:
+        container = eng.container("memory")
+        eng("cp", str(memory_file), f"{container}:/tmp/m.yaml")
+        eng("exec", container, "pam", "memory", "--addr", "127.0.0.1:50051", "put", user,
+            "fsm", "/tmp/m.yaml", "--reason", "smoke")  # fmt: skip
+
+    with Step("memory on PostgreSQL: kill -9 of the database, down and up"):
+        eng.compose("down", check=False)
+        up()
+        if "postgresql postgres:5432/pam" not in eng.logs("memory"):
+            raise Failed(f"the memory service is not on PostgreSQL: {eng.last_line('memory')}")
+        put()
+        put()
+        pid = eng.state("postgres")["Pid"]
+        os.kill(pid, 9)
+        say(f"   killed PostgreSQL (pid {pid}) with SIGKILL")
+        wait_for("PostgreSQL to be restarted", lambda: eng.state("postgres").get("Pid") not in (0, pid), 60, 1)  # fmt: skip
+        wait_for("PostgreSQL to be healthy again", lambda: eng.healthy("postgres"), 120)
+        wait_for("a write through the memory service", lambda: _tried(put), 60)
+        eng.compose("--profile", "postgres", "down", timeout=300)  # keeps the volumes
+        up()
+        versions, latest = memory_versions(eng, user)
+        if versions != 3:
+            raise Failed(f"{user} has {versions} versions after down and up, not 3 ({latest})")
+        say(f"   {user}: 3 versions kept over a kill -9 and a down/up ({latest})")
+
+
+def _tried(action: Callable[[], None]) -> bool:
+    try:
+        action()
+    except Failed:
+        return False
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -318,6 +381,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--health-timeout", type=float, default=300)
     p.add_argument("--day-timeout", type=float, default=600)
     p.add_argument("--keep", action="store_true", help="leave the stack up (no down -v)")
+    p.add_argument(
+        "--no-postgres",
+        action="store_true",
+        help="skip the memory service on the 'postgres' profile's database",
+    )
     args = p.parse_args(argv)
     kind = args.engine or ("podman" if shutil.which("podman") else "docker")
     env = dict(os.environ, PAM_DAYS="1", PAM_SIM_RATE=str(args.rate))
@@ -339,12 +407,21 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         logs = ROOT / "runs/compose-smoke"
         logs.mkdir(parents=True, exist_ok=True)
-        for s in ("zenoh", "memory", "robot-sim", "camera", "executor", "predictor", "reflector"):
+        for s in (
+            "zenoh",
+            "memory",
+            "robot-sim",
+            "camera",
+            "executor",
+            "predictor",
+            "reflector",
+            "postgres",
+        ):
             with contextlib.suppress(Failed):
                 (logs / f"{s}.log").write_text(eng.logs(s))
         if not args.keep:
             with Step("down -v"):
-                eng.compose("down", "-v", check=False, timeout=300)
+                eng.compose("--profile", "postgres", "down", "-v", check=False, timeout=300)
     say("times: " + ", ".join(f"{n} {t:.0f} s" for n, t in steps))
     say(f"{'passed' if status == 0 else 'failed'} in {time.monotonic() - t0:.0f} s "
         f"(container logs in {logs.relative_to(ROOT)})")  # fmt: skip
