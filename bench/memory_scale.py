@@ -4,8 +4,10 @@ Three figures, each against real ``pam serve memory`` processes on loopback:
 1. writers: W client threads, each on its own key, updating as fast as they can for
    ``--seconds`` through two replicas on one database; updates per second, and every
    acknowledged version checked in the history afterwards (lost or duplicated: 0).
-2. watchers: N watch streams on one key (half on each replica), a write every 50 ms
-   through the first one; p50/p99 from the start of the write to each watcher's event.
+2. watchers: N watch streams on one key (half on each replica) from ``--watch-procs``
+   client processes, a write every 50 ms through the first replica; p50/p99 to each
+   watcher's event from the start of the write and from its acknowledgement (the commit,
+   with fsync, is about 5 ms of the first figure here).
 3. kill -9: a replica is killed while writers stream updates through it, then restarted
    on the same database, ``--rounds`` times; every acknowledged version must still be there.
 
@@ -19,6 +21,7 @@ duplicated; 100 watchers p99 <= 20 ms; 50 kill -9 rounds, 0 acknowledged version
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
 import sys
 import threading
 import time
@@ -93,50 +96,71 @@ def writers(urls: list[str], n: int, seconds: float) -> tuple[float, int, int]:
     return sum(map(len, acked)) / wall, lost, duplicated
 
 
-def watchers(urls: list[str], n: int, writes: int) -> list[float]:
-    """Seconds from the start of each write to each of n watch streams receiving it.
-
-    The watchers read the raw stream (the generated stub, protobuf parsing only), so the
-    figure is the service's: the Python client also validates every version it decodes
-    (about 3 ms for a day-5 FSM here), which 100 watchers in one process would add up.
+def _follow(urls: list[str], streams: range, writes: int, ready, out) -> None:
+    """One watcher process: a thread per stream in ``streams`` (stream i on replica i mod
+    len(urls)); sends back (version, monotonic time of arrival) for each event after the first.
     """
-    key = MemoryKey("watched", "list")
-    writer = RemoteMemoryStore(urls[0], timeout=10)
-    writer.create(key, _memory(1), author="import")
-    sent: dict[int, float] = {}
-    delays: list[float] = []
-    lock, ready = threading.Lock(), threading.Barrier(n + 1)
     channels = [grpc.insecure_channel(u) for u in urls]
-    request = pb.WatchRequest(key=key_to_pb(key), after_version=0)
+    request = pb.WatchRequest(key=key_to_pb(WATCHED), after_version=0)
+    first = threading.Barrier(len(streams) + 1)
+    got: list[tuple[int, float]] = []
 
     def follow(i: int) -> None:
         stream = pb_grpc.MemoryServiceStub(channels[i % len(channels)]).Watch(request)
         for j, event in enumerate(stream):
-            now = time.perf_counter()
+            now = time.monotonic()  # CLOCK_MONOTONIC: the same clock in every process here
             if j == 0:
-                ready.wait(30)
+                first.wait(60)
                 continue
-            with lock:
-                delays.append(now - sent[event.version.info.version])
+            got.append((event.version.info.version, now))
             if event.version.info.version == writes + 1:
                 stream.cancel()
                 return
 
-    threads = [threading.Thread(target=follow, args=(i,), daemon=True) for i in range(n)]
+    threads = [threading.Thread(target=follow, args=(i,), daemon=True) for i in streams]
     for t in threads:
         t.start()
+    first.wait(60)
     ready.wait(60)
+    for t in threads:
+        t.join(60)
+    out.put(got)
+
+
+WATCHED = MemoryKey("watched", "list")
+
+
+def watchers(urls: list[str], n: int, writes: int, procs: int) -> tuple[list[float], list[float]]:
+    """Seconds from each write to each of n watch streams receiving it: (from the start of
+    the write call, from its acknowledgement, i.e. once the version is committed on disk).
+
+    The streams are spread over ``procs`` client processes (as n predictors would be n
+    processes: 100 threads in one Python process would measure that process's GIL, not the
+    service), and read the raw stream (the generated stub, protobuf parsing only; the Python
+    client also validates every version it decodes, about 3 ms for a day-5 FSM here).
+    """
+    writer = RemoteMemoryStore(urls[0], timeout=10)
+    writer.create(WATCHED, _memory(1), author="import")
+    ctx = mp.get_context("spawn")
+    ready, out = ctx.Barrier(procs + 1), ctx.Queue()
+    parts = [range(k, n, procs) for k in range(procs)]
+    children = [ctx.Process(target=_follow, args=(urls, r, writes, ready, out)) for r in parts]
+    for c in children:
+        c.start()
+    ready.wait(120)  # every stream has its first event
+    sent: dict[int, float] = {}
+    acked: dict[int, float] = {}
     version = 1
     for _ in range(writes):
-        sent[version + 1] = time.perf_counter()
-        version = writer.update(key, _memory(version + 1), expected_version=version).version
+        sent[version + 1] = time.monotonic()
+        version = writer.update(WATCHED, _memory(version + 1), expected_version=version).version
+        acked[version] = time.monotonic()
         time.sleep(0.05)
-    for t in threads:
-        t.join(30)
+    arrivals = [a for _ in children for a in out.get(timeout=120)]
+    for c in children:
+        c.join(30)
     writer.close()
-    for c in channels:
-        c.close()
-    return delays
+    return [at - sent[v] for v, at in arrivals], [at - acked[v] for v, at in arrivals]
 
 
 def kill_rounds(db: str | Path, rounds: int) -> tuple[int, int]:
@@ -183,6 +207,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="how long the writers run")
     parser.add_argument("--watchers", type=int, default=100, help="watch streams (0: skip)")
     parser.add_argument("--writes", type=int, default=50, help="writes the watchers see")
+    parser.add_argument(
+        "--watch-procs", type=int, default=4, help="client processes the watchers are spread over"
+    )
     parser.add_argument("--rounds", type=int, default=50, help="kill -9 rounds (0: skip)")
     args = parser.parse_args(argv)
     with ExitStack() as stack:
@@ -214,11 +241,14 @@ def main(argv: list[str] | None = None) -> int:
                 for _ in range(replicas)
             ]
             addrs = [s.address for s in servers]
-            ms = [d * 1e3 for d in watchers(addrs, args.watchers, args.writes)]
-            print(
-                f"  {args.watchers} watchers x {args.writes} writes: p50 {_pct(ms, 0.5):6.2f} ms"
-                f"   p99 {_pct(ms, 0.99):6.2f} ms   ({len(ms)} events; target p99 <= 20 ms)"
-            )
+            start, ack = watchers(addrs, args.watchers, args.writes, args.watch_procs)
+            for what, delays in (("from the write's start", start), ("from its ack", ack)):
+                ms = [d * 1e3 for d in delays]
+                print(
+                    f"  {args.watchers} watchers x {args.writes} writes, {what:22}: p50"
+                    f" {_pct(ms, 0.5):6.2f} ms   p99 {_pct(ms, 0.99):6.2f} ms   ({len(ms)} events;"
+                    " target p99 <= 20 ms)"
+                )
         if args.rounds:
             total, lost = kill_rounds(dbs[2], args.rounds)
             print(

@@ -192,8 +192,7 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
         """The Watch message of a version, built once however many streams send it
         (versions are immutable: one (key, version, time) is always the same message)."""
         tag = (mv.key, mv.info.version, mv.info.created_at)
-        with self._lock:
-            event = self._sent.get(tag)
+        event = self._sent.get(tag)  # (a dict read is atomic: no lock for the common case)
         if event is None:
             event = pb.WatchEvent(version=version_to_pb(mv))
             with self._lock:

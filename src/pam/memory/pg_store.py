@@ -20,6 +20,7 @@ and a database written by a newer program is refused with both versions named.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from datetime import UTC, datetime
@@ -130,6 +131,9 @@ class PostgresMemoryStore:
         # memory row id -> (notifications seen, the latest version they named; 0: deleted)
         self._notified: dict[int, tuple[int, int]] = {}
         self._versions: dict[tuple[int, int], MemoryVersion] = {}  # the watchers' cache
+        self._watched: dict[int, MemoryKey] = {}  # memory row id -> key, of watched memories
+        # one per open watch, by memory row id (see _follow)
+        self._bells: dict[int, set[threading.Event]] = {}
         self._fetching = threading.Lock()
         self._epoch = 0  # bumped when the listener reconnects: everyone re-reads
         self._listener: threading.Thread | None = None
@@ -365,51 +369,62 @@ class PostgresMemoryStore:
     ) -> Iterator[WatchEvent]:
         self._ensure_listener()
         mid, _, latest = self._run(lambda conn: self._require(conn, key), write=False)
+        self._watched[mid] = key
         if after == 0:
             after = latest - 1
         seen: tuple[int, int] = (-1, -1)  # (epoch, notifications) last acted on
-        while not (stop is not None and stop.is_set()):
-            with self._wake:
-                if self._closed:
-                    return
-                count, notified = self._notified.get(mid, (0, None))
-                now = (self._epoch, count)
+        # This watcher's own wake-up, rung by the listener: many watchers of one memory
+        # wake at once instead of queueing on one lock.
+        bell = threading.Event()
+        with self._wake:
+            self._bells.setdefault(mid, set()).add(bell)
+        try:
+            while not (stop is not None and stop.is_set()):
+                bell.clear()  # before looking: a ring from now on is not missed
+                with self._wake:
+                    if self._closed:
+                        return
+                    count, notified = self._notified.get(mid, (0, None))
+                    now = (self._epoch, count)
+                    # The notification names the latest version, unless the listener has
+                    # just (re)connected: then read it from the table.
+                    known = notified if seen[0] == self._epoch else None
                 if now == seen:
-                    self._wake.wait(WAKE_S)
+                    bell.wait(WAKE_S)
                     continue
-                # The notification names the latest version, unless the listener has just
-                # (re)connected: then read it from the table.
-                known = notified if seen[0] == self._epoch else None
-            seen = now
-            try:
-                if known is None:
-                    row = self._run(
-                        lambda conn: conn.execute(
-                            "SELECT latest FROM memories WHERE id = %s", (mid,)
-                        ).fetchone(),
-                        write=False,
-                    )
-                    known = 0 if row is None else int(row[0])
-                versions = [self._cached(key, mid, v) for v in range(after + 1, known + 1)]
-            except NotFound:  # deleted between the notification and the read
-                known, versions = 0, []
-            except StoreError:
-                if self._closed:
+                seen = now
+                try:
+                    if known is None:
+                        row = self._run(
+                            lambda conn: conn.execute(
+                                "SELECT latest FROM memories WHERE id = %s", (mid,)
+                            ).fetchone(),
+                            write=False,
+                        )
+                        known = 0 if row is None else int(row[0])
+                    versions = [self._cached(key, mid, v) for v in range(after + 1, known + 1)]
+                except NotFound:  # deleted between the notification and the read
+                    known, versions = 0, []
+                except StoreError:
+                    if self._closed:
+                        return
+                    raise
+                if known == 0:
+                    yield MemoryDeleted(key)
                     return
-                raise
-            if known == 0:
-                yield MemoryDeleted(key)
-                return
-            for mv in versions:
-                yield mv
-                after = mv.version
+                for mv in versions:
+                    yield mv
+                    after = mv.version
+        finally:
+            with self._wake:
+                self._bells[mid].discard(bell)
 
     def _cached(self, key: MemoryKey, mid: int, version: int) -> MemoryVersion:
         """A version, read once per store however many watch it (versions never change)."""
+        if (hit := self._versions.get((mid, version))) is not None:
+            return hit  # (a dict read is atomic: no lock for the common case)
         with self._fetching:  # one read when many watchers wake for the same version
-            with self._wake:
-                hit = self._versions.get((mid, version))
-            if hit is not None:
+            if (hit := self._versions.get((mid, version))) is not None:
                 return hit
             mv = self._run(lambda conn: self._version(conn, key, mid, version), write=False)
             with self._wake:
@@ -440,19 +455,35 @@ class PostgresMemoryStore:
                     conn.execute(f"LISTEN {CHANNEL}")
                     with self._wake:  # writes missed while we were away: everyone re-reads
                         self._epoch += 1
-                        self._wake.notify_all()
+                        self._ring()
                     self._listening.set()
                     while not self._closed:
                         for note in conn.notifies(timeout=WAKE_S):
                             mid, _, version = note.payload.partition(":")
+                            self._prefetch(int(mid), int(version))
                             with self._wake:
                                 count, _ = self._notified.get(int(mid), (0, 0))
                                 self._notified[int(mid)] = (count + 1, int(version))
-                                self._wake.notify_all()
+                                self._ring(int(mid))
             except (psycopg.Error, ValueError):
                 if self._closed:
                     return
                 threading.Event().wait(WAKE_S)  # the server is away: try again shortly
+
+    def _ring(self, mid: int | None = None) -> None:
+        """Wake the watchers of one memory, or all of them (call with ``_wake`` held)."""
+        for bells in [self._bells.get(mid, ())] if mid is not None else self._bells.values():
+            for bell in bells:
+                bell.set()
+
+    def _prefetch(self, mid: int, version: int) -> None:
+        """Read a notified version into the cache before its watchers wake, so that none of
+        them waits on the read (or on each other) on the way to sending it."""
+        key = self._watched.get(mid)
+        if key is None or version <= 0:
+            return
+        with contextlib.suppress(StoreError):  # deleted meanwhile, or the server is away:
+            self._cached(key, mid, version)  # each watcher finds that out itself
 
     # --- feedback ----------------------------------------------------------------------
 
@@ -493,7 +524,7 @@ class PostgresMemoryStore:
             if self._closed:
                 return
             self._closed = True
-            self._wake.notify_all()
+            self._ring()
         if self._listener is not None:
             self._listener.join(timeout=2 * WAKE_S + 1)
         self._pool.close()
