@@ -280,6 +280,32 @@ def test_phase_tracking_survives_a_missed_transition():
     assert p.state == "with_needle"
 
 
+def test_more_of_the_current_phase_skips_nothing_even_like_a_later_recurrence():
+    """Opening the laptop, then working on it: the same phase, though 'working on the
+    laptop' is also like the laptop phase that comes back after the wipe."""
+    memory = FsmMemory(
+        initial_state="arriving",
+        states=(
+            State("arriving", next=(Transition("with_laptop", "Person opens the laptop"),)),
+            State("with_laptop", next=(Transition("with_wipe", "Person grabs the wet wipe"),)),
+            State("with_wipe", next=(Transition("with_laptop_after_wipe", "Person types on the laptop"),)),
+            State("with_laptop_after_wipe"),
+        ),
+    )  # fmt: skip
+    p = EmbeddedPredictor(SEW, memory)
+
+    def on(obj, t, caption):
+        return SceneEvent(t=t, caption=caption, actor="person", objects=(obj,))
+
+    opened = on("laptop", 10, "Person flips the laptop open")
+    live(p, [opened, on("laptop", 11, "Person begins working on the laptop")], 12)
+    assert p.state == "with_laptop"
+    # An event about another object still skips a phase whose entry was missed.
+    p.reset()
+    live(p, [opened, on("wet wipe", 30, "Person puts the wet wipe down"), on("laptop", 40, "Person begins working on the laptop")], 41)  # fmt: skip
+    assert p.state == "with_laptop_after_wipe"
+
+
 def test_a_match_far_from_the_tracked_phase_moves_nothing_and_fires_nothing():
     p = EmbeddedPredictor(SEW, sewing_memory())
     # Standing up leads out of a phase two steps away: the tracking stays where it is.

@@ -45,10 +45,10 @@ import threading
 from dataclasses import dataclass
 
 from pam.memory.catalog import NO_ACT, TaskCatalog
-from pam.memory.model import FsmMemory, ListMemory, Memory, Rule
+from pam.memory.model import FsmMemory, ListMemory, Memory, Rule, split_clauses
 from pam.perception import Observation, SceneEvent
 from pam.perception.timeline import SETTLE_S, SIGNATURE_AFTER_S, SIGNATURE_BEFORE_S, Timeline
-from pam.predictor.cues import Vocabulary, profile_event
+from pam.predictor.cues import Vocabulary, profile_event, profile_text
 from pam.predictor.matcher import DEFAULT_THRESHOLD, TriggerMatcher
 from pam.predictor.prediction import Prediction
 from pam.predictor.safety import destination
@@ -154,6 +154,7 @@ class EmbeddedPredictor:
         self._spans: dict[int, float] = {}  # rule position -> its hold span
         self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
         self._left: tuple[str | None, float] = (None, -math.inf)  # phase last left, and when
+        self._elsewhere: set[str] = set()  # objects of the events seen in this phase
         self.calls = 0
         self.set_memory(memory)
 
@@ -186,6 +187,7 @@ class EmbeddedPredictor:
             self._due.clear()
             self._released.clear()
             self._left = (None, -math.inf)
+            self._elsewhere = set()
             self._state = (
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
@@ -249,21 +251,49 @@ class EmbeddedPredictor:
                 [
                     (src, tr.to, m.score)
                     for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True)
-                ]
+                ],
+                may_skip=not self._continues_phase(event),
             )
-            if moved is not None and moved != self._state:
+            changed = moved is not None and moved != self._state
+            if changed:
                 self._left = (self._state, event.t)
                 self._state = moved
+            self._seen_in_phase(event, changed)
 
-    def _move(self, scored: list[tuple[str, str, float]]) -> str | None:
+    def _continues_phase(self, event: SceneEvent) -> bool:
+        """Whether ``event`` goes on with the current phase: it is about an object that the
+        cue entering the phase names (opening the laptop, then typing on it), and nothing
+        about another object was seen since (which would mean the person may have moved on
+        through a phase whose entry was missed)."""
+        if self._state is None or not isinstance(self._memory, FsmMemory):
+            return False
+        entry = {
+            o
+            for st in self._memory.states
+            for tr in st.next
+            if tr.to == self._state
+            for clause in split_clauses(tr.on)
+            for o in profile_text(clause, self.vocab).objects
+        }
+        objects = set(profile_event(event, self.vocab).objects)
+        return bool(objects & entry) and self._elsewhere <= entry
+
+    def _seen_in_phase(self, event: SceneEvent, moved: bool) -> None:
+        """Note the objects of an event seen in the current phase (from its entry on)."""
+        objects = set(profile_event(event, self.vocab).objects)
+        self._elsewhere = set() if moved else self._elsewhere | objects
+
+    def _move(self, scored: list[tuple[str, str, float]], may_skip: bool = True) -> str | None:
         """The phase an event moves to, from (source, target, score) of every transition,
         on an ordinary match: out of the current phase; else out of a phase it leads to
         (the transition into that one was missed), unless the event is also like one that
-        enters the current phase (then it goes on with this phase and skips nothing).
-        Never on a match elsewhere: phases that recur in other contexts share their entry
-        cues, and a jump on one of them loses the phase for good."""
+        enters the current phase or is about the current phase's object (``may_skip``
+        False): then it goes on with this phase and skips nothing (typing after opening
+        the laptop is not the laptop phase that comes back after the wipe). Never on a
+        match elsewhere: phases that recur in other contexts share their entry cues, and a
+        jump on one of them loses the phase for good."""
         need = self.config.threshold
-        if any(to == self._state and score >= need for _, to, score in scored):
+        if not may_skip or any(to == self._state and score >= need for _, to, score in scored):
             ahead: frozenset[str] = frozenset()
         else:
             ahead = self._next.get(self._state or "", frozenset())
