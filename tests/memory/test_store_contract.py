@@ -192,6 +192,17 @@ def test_delete_removes_every_version_and_frees_the_key(store: MemoryStore, day1
     assert store.create(ALICE, day5).version == 1
 
 
+def test_a_key_created_again_reads_its_new_content(store: MemoryStore, day1, day5) -> None:
+    # version 1 of the old memory was read (and may be cached); the new version 1 differs
+    store.create(ALICE, day1)
+    assert store.get(ALICE).memory == day1
+    store.delete(ALICE)
+    store.create(ALICE, day5, reason="again")
+    got = store.get(ALICE)
+    assert (got.version, got.info.reason, got.memory) == (1, "again", day5)
+    assert store.get(ALICE, 1).memory == day5
+
+
 def test_history_is_oldest_first(store: MemoryStore, day1, day5) -> None:
     store.create(ALICE, day1, author="import", reason="a")
     store.update(ALICE, day5, expected_version=1, author="reflector", reason="b")

@@ -96,7 +96,8 @@ class MemoryServicer(pb_grpc.MemoryServiceServicer):
         if request.version < 0:
             raise InvalidRequest(f"version must be >= 0 (0 = latest), got {request.version}")
         key = key_from_pb(request.key)
-        return version_to_pb(self._store.get(key, request.version or None))
+        # the message built once per version (see _event), for watches and reads alike
+        return self._event(self._store.get(key, request.version or None)).version
 
     @_domain
     def ListMemories(

@@ -21,6 +21,7 @@ and a database written by a newer program is refused with both versions named.
 from __future__ import annotations
 
 import contextlib
+import json
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from datetime import UTC, datetime
@@ -261,15 +262,21 @@ class PostgresMemoryStore:
             if wanted is not None:
                 mid, _, _ = self._require(conn, key)
                 return self._version(conn, key, mid, wanted)
-            row = conn.execute(  # the latest in one round trip
-                "SELECT v.version, v.author, v.reason, v.created_at, v.body FROM memories m"
-                " JOIN versions v ON v.memory_id = m.id AND v.version = m.latest"
+            row = conn.execute(  # the latest in one round trip; the body as text, parsed
+                # only when this store has not read that version yet (versions never change)
+                "SELECT v.version, v.author, v.reason, v.created_at, v.body::text, m.id"
+                " FROM memories m JOIN versions v ON v.memory_id = m.id AND v.version = m.latest"
                 " WHERE m.user_name = %s AND m.name = %s",
                 (key.user, key.name),
             ).fetchone()
             if row is None:
                 raise NotFound(f"no memory {key}")
-            return MemoryVersion(key, self._info(row), from_dict(row[4]))
+            mid, version = int(row[5]), int(row[0])
+            if (hit := self._versions.get((mid, version))) is not None:
+                return hit
+            mv = MemoryVersion(key, self._info(row), from_dict(json.loads(row[4])))
+            self._remember(mid, mv)
+            return mv
 
         return self._run(read, write=False)
 
@@ -427,11 +434,14 @@ class PostgresMemoryStore:
             if (hit := self._versions.get((mid, version))) is not None:
                 return hit
             mv = self._run(lambda conn: self._version(conn, key, mid, version), write=False)
-            with self._wake:
-                self._versions[(mid, version)] = mv
-                while len(self._versions) > VERSION_CACHE:
-                    self._versions.pop(next(iter(self._versions)))
+            self._remember(mid, mv)
             return mv
+
+    def _remember(self, mid: int, mv: MemoryVersion) -> None:
+        with self._wake:
+            self._versions[(mid, mv.version)] = mv
+            while len(self._versions) > VERSION_CACHE:
+                self._versions.pop(next(iter(self._versions)))
 
     # --- notifications -----------------------------------------------------------------
 
