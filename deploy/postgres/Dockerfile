@@ -7,6 +7,8 @@
 # BASE: any Debian image (deploy/make_base.sh makes one from Debian's packages).
 ARG BASE=debian:bookworm-slim
 FROM ${BASE}
+# As deploy/Dockerfile's: deploy/compose_smoke.py removes the untagged images it left.
+LABEL org.pam.project=pam
 RUN apt-get update \
     && apt-get install -y --no-install-recommends postgresql \
     && rm -rf /var/lib/apt/lists/* \

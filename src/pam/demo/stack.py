@@ -134,8 +134,9 @@ class Stack:
         self.eport = self.eports[self.desks[0].robot]
         self.pg = None  # the throwaway PostgreSQL cluster, with db 'postgres'
         self.db = self._database()
+        self.on_postgres = urlsplit(self.db).scheme in PG_SCHEMES
         # two replicas on one PostgreSQL database for several robots, else one
-        replicas = 2 if len(self.desks) > 1 and not self.db.endswith(".db") else 1
+        replicas = 2 if len(self.desks) > 1 and self.on_postgres else 1
         self.mports = [free_port() for _ in range(replicas)]
         self.mport = self.mports[0]
 
@@ -158,14 +159,11 @@ class Stack:
 
     def db_label(self) -> str:
         """The database for people to read (never a password)."""
-        if self.db.endswith(".db"):
+        if not self.on_postgres:
             return f"SQLite {self.db}"
         u = urlsplit(self.db)
         where = "a throwaway local cluster" if self.pg else "your server"
         return f"PostgreSQL {u.hostname}:{u.port}{u.path} ({where})"
-
-    def desk(self, robot: str | None = None) -> Desk:
-        return self.desks[0] if robot is None else next(d for d in self.desks if d.robot == robot)
 
     def zargs(self, desk: Desk | None = None) -> list[str]:
         return ["--zenoh-connect", self.router_ep, "--robot", (desk or self.desks[0]).robot]
@@ -261,8 +259,6 @@ class Stack:
     def run_day(self, d: int, timeout: float = 3600) -> Path:
         """Play day ``d`` on every desk at once (robot_sim, a process of its own per robot);
         the first desk's ground-truth folder."""
-        if len(self.desks) == 1:
-            return self.run_desk_day(self.desks[0], d, timeout)
         run_together({k.robot: partial(self.run_desk_day, k, d, timeout) for k in self.desks})
         return self.days_dir() / f"day_{d:02d}"
 

@@ -154,7 +154,8 @@ class EmbeddedPredictor:
         self._spans: dict[int, float] = {}  # rule position -> its hold span
         self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
         self._left: tuple[str | None, float] = (None, -math.inf)  # phase last left, and when
-        self._elsewhere: set[str] = set()  # objects of the events seen in this phase
+        self._entries: dict[str, tuple[str, ...]] = {}  # phase -> the cues that enter it
+        self._phase_objects: set[str] = set()  # objects of the events seen in this phase
         self.calls = 0
         self.set_memory(memory)
 
@@ -174,6 +175,11 @@ class EmbeddedPredictor:
                 if isinstance(memory, FsmMemory)
                 else {}
             )
+            self._entries = {}
+            if isinstance(memory, FsmMemory):
+                for st in memory.states:
+                    for t in st.next:
+                        self._entries[t.to] = (*self._entries.get(t.to, ()), *split_clauses(t.on))
             if isinstance(memory, FsmMemory):
                 if self._state not in memory.state_ids:
                     self._state = memory.initial_state
@@ -187,7 +193,7 @@ class EmbeddedPredictor:
             self._due.clear()
             self._released.clear()
             self._left = (None, -math.inf)
-            self._elsewhere = set()
+            self._phase_objects = set()
             self._state = (
                 self._memory.initial_state if isinstance(self._memory, FsmMemory) else None
             )
@@ -246,50 +252,41 @@ class EmbeddedPredictor:
         """Move through the FSM on each new event, in time order (see ``_move``)."""
         assert isinstance(self._memory, FsmMemory)
         for event in sorted(new_events, key=lambda e: e.t):
+            objects = set(profile_event(event, self.vocab).objects)
             matches = self._matcher.match_transitions([event], self._sigs([event]))
             moved = self._move(
                 [
                     (src, tr.to, m.score)
                     for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True)
                 ],
-                may_skip=not self._continues_phase(event),
+                may_skip=not self._continues_phase(objects),
             )
-            changed = moved is not None and moved != self._state
-            if changed:
+            if moved is not None and moved != self._state:
                 self._left = (self._state, event.t)
                 self._state = moved
-            self._seen_in_phase(event, changed)
+                self._phase_objects = set()
+            else:
+                self._phase_objects |= objects
 
-    def _continues_phase(self, event: SceneEvent) -> bool:
-        """Whether ``event`` goes on with the current phase: it is about an object that the
-        cue entering the phase names (opening the laptop, then typing on it), and nothing
-        about another object was seen since (which would mean the person may have moved on
-        through a phase whose entry was missed)."""
-        if self._state is None or not isinstance(self._memory, FsmMemory):
-            return False
+    def _continues_phase(self, objects: set[str]) -> bool:
+        """Whether an event about ``objects`` goes on with the current phase: one of them is
+        named by a cue that enters the phase (opening a box, then working with it), and no
+        event about another object was seen since (the person may then have gone through a
+        phase whose entry was missed)."""
         entry = {
             o
-            for st in self._memory.states
-            for tr in st.next
-            if tr.to == self._state
-            for clause in split_clauses(tr.on)
-            for o in profile_text(clause, self.vocab).objects
+            for cue in self._entries.get(self._state or "", ())
+            for o in profile_text(cue, self.vocab).objects
         }
-        objects = set(profile_event(event, self.vocab).objects)
-        return bool(objects & entry) and self._elsewhere <= entry
-
-    def _seen_in_phase(self, event: SceneEvent, moved: bool) -> None:
-        """Note the objects of an event seen in the current phase (from its entry on)."""
-        objects = set(profile_event(event, self.vocab).objects)
-        self._elsewhere = set() if moved else self._elsewhere | objects
+        return bool(objects & entry) and self._phase_objects <= entry
 
     def _move(self, scored: list[tuple[str, str, float]], may_skip: bool = True) -> str | None:
         """The phase an event moves to, from (source, target, score) of every transition,
         on an ordinary match: out of the current phase; else out of a phase it leads to
         (the transition into that one was missed), unless the event is also like one that
-        enters the current phase or is about the current phase's object (``may_skip``
-        False): then it goes on with this phase and skips nothing (typing after opening
-        the laptop is not the laptop phase that comes back after the wipe). Never on a
+        enters the current phase or goes on with its object (``may_skip`` False): then it
+        goes on with this phase and skips nothing (working with a box just opened is not
+        the box's phase that comes back later, after another). Never on a
         match elsewhere: phases that recur in other contexts share their entry cues, and a
         jump on one of them loses the phase for good."""
         need = self.config.threshold
