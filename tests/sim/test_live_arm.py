@@ -82,3 +82,22 @@ def test_the_grasp_site_model_is_the_built_site(routine_a: Routine) -> None:
         site_yaw = (rot * Rotation.from_euler("z", yaw)).as_euler("xyz")[2]
         got = Rotation.from_quat(np.roll(desk.grasp_pose(name)[3:], -1)).as_euler("xyz")[2]
         assert np.isclose(np.cos(site_yaw - got), 1.0), name
+
+
+def test_a_grasp_held_still_for_30_s_does_not_creep(day) -> None:
+    """The no-slip pass runs only while the fingers grip: a grasp the arm holds in the air
+    (as after the watchdog's hold) must stay where the fingers closed on it."""
+    sim, arm = day
+    _play(sim, arm, 9.5)
+    skill = arm.skill("cereal", "next to the person")
+    arm.after_period = lambda: arm.act(skill) if skill.outcome is None else None
+    while sim.hand.holding != "cereal" and sim.time < 40.0:
+        sim.step()
+    _play(sim, arm, sim.time + 1.0, arm.after_period)  # lifted; then no more targets
+    assert sim.hand.holding == "cereal" and arm.controller.gripping
+    tcp = arm.data.site(arm.desk.arm.tcp_site)
+    offset0 = arm.desk.body_position("cereal") - tcp.xpos
+    _play(sim, arm, sim.time + 30.0)
+    assert sim.hand.holding == "cereal"
+    offset = arm.desk.body_position("cereal") - tcp.xpos
+    assert np.linalg.norm(offset - offset0) < 0.01

@@ -28,6 +28,8 @@ from pam.robot.osc import OperationalSpaceLaw, OscGains, joint_torque
 from pam.robot.pose import Pose
 from pam.robot.safety import JointLimits, Workspace
 
+GRIP_GAP = 0.002  # m between the fingers' command and their opening that means a grasp
+
 
 @dataclass(frozen=True)
 class ControllerConfig:
@@ -109,6 +111,7 @@ class ArmController:
         self._max_dq = config.gains.max_joint_error
         self._outer = config.workspace.grown(config.workspace_margin)
         self._tau = np.zeros(desc.ARM_DOF)
+        self._ramp = config.gripper_speed * model.opt.timestep  # m of opening per step
         self._estop = False
         self._fault = ""
         self._refusal = ""
@@ -184,8 +187,10 @@ class ArmController:
         self._hold_here()
 
     def reset_fault(self) -> None:
-        """Clear a latched reflex; the arm then holds its current pose."""
+        """Clear a latched reflex (and the note of a command it refused); the arm then holds
+        its current pose."""
         self._fault = ""
+        self._refusal = ""
         self._hold_here()
 
     # --- physics rate -------------------------------------------------------------------
@@ -206,7 +211,7 @@ class ArmController:
                 self._latch(fault, q)
                 tau = None
             else:
-                ramp = self.config.gripper_speed * self.model.opt.timestep
+                ramp = self._ramp
                 self._width_cmd += min(max(self._width_goal - self._width_cmd, -ramp), ramp)
         if tau is None:  # brake: hold the joints where the e-stop or the fault found them
             kp = self.config.brake_stiffness
@@ -219,9 +224,12 @@ class ArmController:
     def _reflex(self, q: np.ndarray, dq: np.ndarray, terms: Terms, tau: np.ndarray) -> str | None:
         """The first reflex the state or the torque command trips, or ``None``."""
         limits = self.config.limits
+        tcp = terms.tcp.translation
+        if limits.within(q, dq, tau) and self._outer.contains(tcp):
+            return None
         if (fault := limits.velocity_fault(dq) or limits.position_fault(q, dq)) is not None:
             return fault
-        if (why := self._outer.violation(terms.tcp.translation)) is not None:
+        if (why := self._outer.violation(tcp)) is not None:
             return f"reflex: TCP left the workspace ({why})"
         return limits.torque_fault(tau)
 
@@ -244,6 +252,12 @@ class ArmController:
     def gripper_width(self) -> float:
         """The opening between the finger pads (m)."""
         return float(self.data.qpos[self._finger_qadr].sum())
+
+    @property
+    def gripping(self) -> bool:
+        """Whether something holds the fingers apart: they are commanded narrower than they
+        stand (a grasp; closing on nothing, they reach the command)."""
+        return self._width_cmd < self.gripper_width() - GRIP_GAP
 
     @property
     def fault(self) -> str:

@@ -79,6 +79,8 @@ class Fr3Dynamics:
         self.tcp_id = self.model.getFrameId(TCP_FRAME)
         self.flange_id = self.model.getFrameId(FLANGE_FRAME)
         self._lower = np.tril_indices(desc.ARM_DOF, -1)
+        self._q = np.zeros(self.model.nq)
+        self._v = np.zeros(self.model.nv)  # the fingers are treated as at rest
 
     def full_state(self, q_arm: np.ndarray, finger: float) -> np.ndarray:
         """The 9-vector configuration: arm joints (rad) and each finger's travel (m)."""
@@ -91,11 +93,12 @@ class Fr3Dynamics:
 
         ``finger`` is each finger's travel (m); the fingers are treated as at rest.
         """
-        q = self.full_state(q_arm, finger)
-        v = np.concatenate([dq_arm, [0.0, 0.0]])
-        pin.computeAllTerms(self.model, self.data, q, v)
-        pin.updateFramePlacements(self.model, self.data)
         n = desc.ARM_DOF
+        q, v = self._q, self._v  # reused buffers: this runs at every physics step
+        q[:n] = q_arm
+        q[n:] = finger
+        v[:n] = dq_arm
+        pin.computeAllTerms(self.model, self.data, q, v)
         jac = pin.getFrameJacobian(
             self.model, self.data, self.tcp_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
@@ -104,8 +107,8 @@ class Fr3Dynamics:
         return Terms(
             mass=mass,
             nle=self.data.nle[:n].copy(),
-            jacobian=jac[:, :n].copy(),
-            tcp=pin.SE3(self.data.oMf[self.tcp_id]),
+            jacobian=jac[:, :n],  # a fresh array: getFrameJacobian returns a copy
+            tcp=pin.updateFramePlacement(self.model, self.data, self.tcp_id).copy(),
         )
 
     def gravity(self, q_arm: np.ndarray, finger: float = desc.FINGER_TRAVEL) -> np.ndarray:

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from pam.robot import description as desc
 from pam.robot.dynamics import Terms
 
 
@@ -59,7 +58,6 @@ class OperationalSpaceLaw:
         self._kd_rot = 2.0 * gains.damping_ratio * math.sqrt(gains.kp_rot)
         self._acc = np.zeros(6)
         self._lam_reg = 1e-6 * np.eye(6)  # keeps Lambda finite at singularities
-        self._eye = np.eye(desc.ARM_DOF)
 
     def __call__(
         self,
@@ -75,8 +73,9 @@ class OperationalSpaceLaw:
         ``goal_velocity`` (6: m/s then rad/s, world) is the feedforward, or ``None``.
         """
         g = self.gains
-        e_pos = position - terms.tcp.translation
-        e_rot = pin.log3(rotation @ terms.tcp.rotation.T)  # world frame
+        tcp = terms.tcp
+        e_pos = position - tcp.translation
+        e_rot = pin.log3(rotation @ tcp.rotation.T)  # world frame
         e_pos *= min(1.0, g.max_pos_error / max(math.sqrt(e_pos @ e_pos), 1e-12))
         e_rot *= min(1.0, g.max_rot_error / max(math.sqrt(e_rot @ e_rot), 1e-12))
         jac = terms.jacobian
@@ -87,11 +86,13 @@ class OperationalSpaceLaw:
         acc[:3] = g.kp_pos * e_pos - self._kd_pos * vel[:3]
         acc[3:] = g.kp_rot * e_rot - self._kd_rot * vel[3:]
         jm = jac @ np.linalg.inv(terms.mass)  # J M^-1
-        lam = np.linalg.inv(jm @ jac.T + self._lam_reg)  # task-space inertia
-        # Dynamically consistent nullspace: N^T = I - J^T Jbar^T, Jbar^T = Lambda J M^-1.
-        null = self._eye - jac.T @ (lam @ jm)
         tau_posture = g.kp_null * (self.posture - q) - g.kd_null * dq
-        return jac.T @ (lam @ acc) + null @ tau_posture + terms.nle
+        # With Lambda = (J M^-1 J^T)^-1 and the dynamically consistent nullspace
+        # N^T = I - J^T Lambda J M^-1, the law J^T Lambda acc + N^T tau_posture + nle is
+        # J^T Lambda (acc - J M^-1 tau_posture) + tau_posture + nle: one 6x6 solve, no 7x7
+        # projector (this runs at every physics step).
+        force = np.linalg.solve(jm @ jac.T + self._lam_reg, acc - jm @ tau_posture)
+        return jac.T @ force + tau_posture + terms.nle
 
 
 def joint_torque(

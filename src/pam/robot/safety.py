@@ -76,6 +76,22 @@ class JointLimits:
     tau_max: np.ndarray = field(default_factory=lambda: desc.TAU_LIMIT.copy())
     margin: float = 0.01
 
+    def __post_init__(self) -> None:
+        # The bounds the per-step check compares against (it runs at every physics step).
+        object.__setattr__(self, "_inner_lower", self.q_lower + self.margin)
+        object.__setattr__(self, "_inner_upper", self.q_upper - self.margin)
+
+    def within(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> bool:
+        """Whether no joint reflex can trip: every joint inside its position limits less the
+        margin, under its velocity limit, and every torque under its limit (the common case,
+        a few array comparisons at every physics step)."""
+        return bool(
+            (np.abs(dq) <= self.dq_max).all()
+            and (np.abs(tau) <= self.tau_max).all()
+            and (q >= self._inner_lower).all()
+            and (q <= self._inner_upper).all()
+        )
+
     def position_fault(self, q: np.ndarray, dq: np.ndarray) -> str | None:
         """A joint within ``margin`` of a position limit and still moving towards it."""
         low = (q < self.q_lower + self.margin) & (dq < 0.0)

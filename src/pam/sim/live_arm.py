@@ -61,7 +61,8 @@ NEAR_TCP = 0.25  # m: only objects this close to the TCP can be in the gripper
 RESTING = ("storage", "trash", "desk", "near_person")
 # MuJoCo's soft contacts let a friction grasp creep: held still (the watchdog's hold after
 # the executor died), the cereal slid 4 cm in 20 s and fell after ~25 s. One no-slip
-# iteration holds it (6 mm of settling, then still for 60 s) for ~30% more CPU per step.
+# iteration holds it (6 mm of settling, then still for 60 s) for ~30% more CPU per step, so
+# it runs only while the fingers grip something (ArmController.gripping).
 NOSLIP_ITERATIONS = 1
 
 
@@ -163,6 +164,8 @@ class LiveArm:
                 stale = True
             else:
                 self.stats.periods_run += 1
+                grip = self.controller.gripping
+                self.model.opt.noslip_iterations = NOSLIP_ITERATIONS if grip else 0
                 self.physics(self.substeps)
                 stale = False
             if after_period is not None:
