@@ -25,6 +25,7 @@ from pam.executor.bus_arm import BusArmRuntime, BusDeskWorld
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.status import Phase, Refusal
 from pam.memory.catalog import builtin_catalog
+from pam.robot import description as desc
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, robot_pb2
 from tests.services.conftest import Seen, ep, free_port
@@ -75,6 +76,10 @@ class Arm:
     def hold_here(self) -> None:
         self.command(ee_target=self.latest().ee_pose)
 
+    def recover(self) -> None:
+        msg = robot_pb2.ErrorRecovery(reason="the test")
+        publish(self.session, keys.ARM_RECOVER.key(ROBOT), msg)
+
     def estop(self, engaged: bool, reason: str = "") -> None:
         publish(
             self.session, keys.ARM_ESTOP.key(ROBOT), robot_pb2.EStop(engaged=engaged, reason=reason)
@@ -85,6 +90,27 @@ def _pose(x: float, y: float, z: float) -> common_pb2.Pose:
     return common_pb2.Pose(
         position=common_pb2.Vec3(x=x, y=y, z=z), orientation=common_pb2.Quat(w=0.0, x=1.0)
     )
+
+
+class _Idle:
+    """A policy that is only started (the runtime resets it)."""
+
+    def reset(self) -> None:
+        pass
+
+
+def _latch_joint7_reflex(arm: Arm) -> robot_pb2.RobotState:
+    """Stream a joint target 2 mrad inside joint 7's upper limit until the position reflex
+    latches on the way there; the state that shows it."""
+    goal = np.array(arm.latest().q)
+    goal[6] = desc.Q_UPPER[6] - 0.002
+    for _ in range(200):
+        seen = len(arm.states.items)
+        arm.command(joints=robot_pb2.JointTarget(q=list(goal)))
+        arm.states.wait(lambda items, n=seen: len(items) > n, 5.0)
+        if arm.latest().fault.startswith("reflex: joint 7 position"):
+            return arm.latest()
+    raise AssertionError(f"no reflex latched: {arm.latest()}")
 
 
 def test_state_watchdog_refusals_and_estop_over_the_bus(spawn, hub) -> None:
@@ -129,10 +155,31 @@ def test_state_watchdog_refusals_and_estop_over_the_bus(spawn, hub) -> None:
         arm.wait(lambda s: s.fault == "")
         assert np.abs(np.array(arm.latest().q) - q0).max() < 2e-3
 
-        # The e-stop from this (any) publisher, and its release.
+        # A reflex latched: commands are refused until an ErrorRecovery clears it, which
+        # the executor's runtime sends before its next task.
+        latched = _latch_joint7_reflex(arm)
+        arm.hold_here()
+        assert arm.wait(lambda s: s.time.t_s > latched.time.t_s + 0.2).fault == latched.fault
+        world = BusDeskWorld(session, ROBOT, load_routine("scenario_a"))
+        runtime = BusArmRuntime(session, ROBOT, world)
+        try:
+            assert runtime.wait(10.0)
+            runtime.start(_Idle())
+            assert runtime.fault == ""  # cleared before it returns
+        finally:
+            runtime.close()
+            world.close()
+        arm.wait(lambda s: s.fault == "")
+        arm.hold_here()
+        assert arm.wait(lambda s: s.time.t_s > latched.time.t_s + 0.5).fault == ""
+
+        # The e-stop from this (any) publisher, and its release; an ErrorRecovery does not
+        # release it.
         arm.estop(True, "test stop")
         stopped = arm.wait(lambda s: s.estop)
         assert stopped.fault == "e-stop engaged: test stop"
+        arm.recover()
+        assert arm.wait(lambda s: s.time.t_s > stopped.time.t_s + 0.5).estop
         arm.estop(False)
         assert arm.wait(lambda s: not s.estop).fault == ""
     finally:

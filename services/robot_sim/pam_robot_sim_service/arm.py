@@ -72,12 +72,16 @@ class BusArm:
         self._subs = [
             subscribe(session, keys.ARM_COMMAND.key(robot), robot_pb2.ArmCommand, self._put),
             subscribe(session, keys.ARM_ESTOP.key(robot), robot_pb2.EStop, self._put),
+            subscribe(session, keys.ARM_RECOVER.key(robot), robot_pb2.ErrorRecovery, self._put),
         ]
         self._state_key = keys.ARM_STATE.key(robot)
         self.live: LiveArm | None = None
         self.day = 0
         self.applied: collections.deque[tuple[int, float]] = collections.deque(maxlen=APPLIED_LOG)
         self._estop_reason: str | None = None  # None: released; else engaged, with the reason
+        self.recoveries = 0  # latched reflexes cleared by an ErrorRecovery today
+        self.reflexes: list[tuple[float, str]] = []
+        self._latched = ""
         self._reset_stream()
 
     def _put(self, msg: Message) -> None:  # a Zenoh thread: queue only
@@ -104,12 +108,25 @@ class BusArm:
                 self._estop_reason = msg.reason if msg.engaged else None
         self.live = LiveArm(sim, lambda: self._period(pace, scene))
         self.day = sim.day
+        self.recoveries = 0
+        self.reflexes: list[tuple[float, str]] = []  # (sim time, reason) of each latch
+        self._latched = ""
         self._reset_stream()
         if self._estop_reason is not None:
             self.live.controller.estop(True)
 
-    def end_day(self) -> None:
-        self.live = None
+    def end_day(self) -> str:
+        """End the day's arm; returns its line for the log: the reflexes that latched, the
+        recoveries and every (arm geom, person geom) pair that touched."""
+        live, self.live = self.live, None
+        if live is None:
+            return f"robot_sim day {self.day} arm: not built"
+        touched = sorted(live.stats.person_contacts)
+        pairs = ", ".join(f"{a}/{b}" for a, b in touched) or "none"
+        return (
+            f"robot_sim day {self.day} arm: {len(self.reflexes)} reflexes latched, "
+            f"{self.recoveries} recovered; contacts with the person: {pairs}"
+        )
 
     def dress(self, msg: perception_pb2.SceneState) -> perception_pb2.SceneState:
         """Put the physical poses (centre, orientation) of the objects in the scene into
@@ -140,6 +157,11 @@ class BusArm:
         the arm state; while commands stream, wait up to :data:`REPLY_WAIT_S` (wall) for
         the command that answers this state, so the next period runs with it."""
         assert self.live is not None
+        fault = self.live.controller.fault
+        if fault and fault != self._latched:  # a reflex latched this period
+            self.reflexes.append((self.live.time, fault))
+            print(f"robot_sim day {self.day} t={self.live.time:.2f}s: {fault}", flush=True)
+        self._latched = fault
         self._drain()
         if pace is not None:
             deadline = pace(self.live.time)
@@ -176,6 +198,8 @@ class BusArm:
             msg = self._inbox.get_nowait()
             if isinstance(msg, robot_pb2.EStop):
                 self._estop(msg)
+            elif isinstance(msg, robot_pb2.ErrorRecovery):
+                self._recover(msg)
             else:
                 self._command(msg)
 
@@ -190,6 +214,21 @@ class BusArm:
                 c.reset_fault()  # release and recover, as after Franka's e-stop
             self._flag = ""
         self._last_cmd_t = None  # the stream starts again after an e-stop
+        self.live.mark_active()
+
+    def _recover(self, msg: robot_pb2.ErrorRecovery) -> None:
+        """Clear a latched reflex (the arm holds where it stands); never an engaged e-stop."""
+        c = self.live.controller
+        if c.engaged:
+            self._flag = "refused: error recovery while the e-stop is engaged"
+            return
+        if c.fault:
+            print(f"robot_sim: reflex cleared ({msg.reason or 'no reason given'}): {c.fault}",
+                  flush=True)  # fmt: skip
+            c.reset_fault()
+            self.recoveries += 1
+        self._flag = ""
+        self._last_cmd_t = None  # a new stream starts with the next command
         self.live.mark_active()
 
     def _command(self, msg: robot_pb2.ArmCommand) -> None:

@@ -169,7 +169,7 @@ class RobotSimService:
             if renders is not None:
                 renders.close()
             if self._arm is not None:
-                self._arm.end_day()
+                print(self._arm.end_day(), flush=True)
         result = sim.result()
         recording = self._write_day(sim, result) if cfg.out is not None else None
         end = wire.sim_time(day, result.end_time)

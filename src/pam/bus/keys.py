@@ -80,6 +80,13 @@ ARM_ESTOP = Topic(
     subscribers="robot_sim (or the real arm's bridge)",
     rate="on demand",
 )
+ARM_RECOVER = Topic(
+    "pam/{robot}/arm/recover",
+    robot_pb2.ErrorRecovery,
+    publisher="executor (before a task, when a reflex is latched), CLI",
+    subscribers="robot_sim (or the real arm's bridge)",
+    rate="on demand",
+)
 DECISION = Topic(
     "pam/{robot}/predictor/decision",
     decision_pb2.Decision,
@@ -118,6 +125,7 @@ ALL_TOPICS: tuple[Topic, ...] = (
     ARM_STATE,
     ARM_COMMAND,
     ARM_ESTOP,
+    ARM_RECOVER,
     DECISION,
     DAY_END,
     CLOCK,

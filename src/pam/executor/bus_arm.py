@@ -17,6 +17,7 @@ refused command, a reflex), or when no RobotState comes for ``state_timeout_s``.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 
@@ -40,12 +41,16 @@ from pam.sim.routine import Routine
 from pam.sim.trials import skill_config_at
 from pam.v1 import robot_pb2
 
+log = logging.getLogger(__name__)
+
 CONTROL_DT = 0.05  # s, the 20 Hz control period of the arm
 CONFIRM_S = 3.0  # s of simulated time a finished policy waits for the world to agree
 # wall s a fault note left from before this episode (the watchdog's hold after a stalled or
 # killed executor) is not this episode's: until the arm applies its first command, which
 # takes milliseconds; robot_sim runs free meanwhile, so simulated time says nothing.
 INHERITED_S = 1.0
+REFLEX = "reflex: "  # how robot_sim's fault names a latched reflex (pam.robot.safety)
+RECOVERY_WAIT_S = 2.0  # wall s for an ErrorRecovery to show in RobotState
 
 
 class BusDeskWorld(RobotSimWorld):
@@ -121,6 +126,9 @@ class BusArmRuntime:
         self._pub = session.declare_publisher(
             keys.ARM_COMMAND.key(robot), encoding=keys.encoding_of(robot_pb2.ArmCommand)
         )
+        self._recover_pub = session.declare_publisher(
+            keys.ARM_RECOVER.key(robot), encoding=keys.encoding_of(robot_pb2.ErrorRecovery)
+        )
         self._sub = subscribe(
             session, keys.ARM_STATE.key(robot), robot_pb2.RobotState, self._on_state
         )
@@ -146,10 +154,17 @@ class BusArmRuntime:
         with self._cond:
             return self._state.time.t_s if self._state is not None else 0.0
 
+    @property
+    def fault(self) -> str:
+        """The fault the latest RobotState reports (empty when none, or none came yet)."""
+        with self._cond:
+            return self._state.fault if self._state is not None else ""
+
     # --- ArmRuntime ---------------------------------------------------------------------
     def start(self, policy: Policy) -> None:
         policy.reset()
         self._first_command, self._done_at = None, None
+        self._recover()
         with self._cond:
             self._used = self._count
             self._inherited = self._state.fault if self._state is not None else None
@@ -183,8 +198,26 @@ class BusArmRuntime:
     def close(self) -> None:
         self._sub.undeclare()
         self._pub.undeclare()
+        self._recover_pub.undeclare()
 
     # --- internals ----------------------------------------------------------------------
+    def _recover(self) -> None:
+        """A reflex latched by an earlier task (a collision, a velocity limit) is cleared
+        before this one, as Franka's ``automaticErrorRecovery()`` is called before a motion:
+        an ErrorRecovery, then up to :data:`RECOVERY_WAIT_S` of wall time for a RobotState
+        without it. An engaged e-stop is never touched; a fault that stays ends the episode
+        at its first tick, with its reason."""
+        with self._cond:
+            state = self._state
+        if state is None or state.estop or not state.fault.startswith(REFLEX):
+            return
+        log.warning("executor: clearing the latched %s", state.fault)
+        self._recover_pub.put(
+            robot_pb2.ErrorRecovery(reason="executor, before its next task").SerializeToString()
+        )
+        with self._cond:
+            self._cond.wait_for(lambda: not self._state.fault.startswith(REFLEX), RECOVERY_WAIT_S)
+
     def _next_state(self) -> robot_pb2.RobotState | None:
         with self._cond:
             fresh = self._cond.wait_for(lambda: self._count > self._used, self.state_timeout_s)

@@ -54,3 +54,9 @@ class EStop(_message.Message):
     engaged: bool
     reason: str
     def __init__(self, engaged: _Optional[bool] = ..., reason: _Optional[str] = ...) -> None: ...
+
+class ErrorRecovery(_message.Message):
+    __slots__ = ("reason",)
+    REASON_FIELD_NUMBER: _ClassVar[int]
+    reason: str
+    def __init__(self, reason: _Optional[str] = ...) -> None: ...
