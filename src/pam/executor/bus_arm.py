@@ -9,10 +9,13 @@ a destination, :func:`pam.sim.arm_world.free_region`), as a real deployment conf
 
 ``BusArmRuntime`` is its ``ArmRuntime``: one control period per RobotState (20 Hz of the
 simulator's time): it builds the policy's observation from that state and the latest
-scene state, runs the policy once and publishes the ArmCommand (increasing ``seq``). The
-episode ends with the policy's outcome (a success once the world also sees the object at
-its destination), or with the arm's fault as the reason (the e-stop, the watchdog, a
-refused command, a reflex), or when no RobotState comes for ``state_timeout_s``.
+scene state, and for a policy that looks (``views``: a LeRobot policy, the demonstration
+recorder) the latest frame of each view (:class:`pam.executor.bus_frames.BusFrames`), runs
+the policy once and publishes the ArmCommand (increasing ``seq``). The episode ends with
+the policy's outcome (a success once the world also sees the object at its destination),
+or with the arm's fault as the reason (the e-stop, the watchdog, a refused command, a
+reflex), when no RobotState comes for ``state_timeout_s``, or when a view the policy reads
+has had no frame for ``frame_timeout_s`` of wall time (robot_sim not rendering).
 """
 
 from __future__ import annotations
@@ -27,7 +30,9 @@ from scipy.spatial.transform import Rotation
 
 from pam.bus import keys
 from pam.bus.session import subscribe
+from pam.executor.bus_frames import BusFrames, FrameError
 from pam.executor.robot_sim import RobotSimWorld
+from pam.executor.runtime import wanted_views
 from pam.executor.world import DESTINATION_PLACE
 from pam.memory.action import parse_action
 from pam.robot.policy import Observation, Outcome, Policy, observation
@@ -51,6 +56,21 @@ CONFIRM_S = 3.0  # s of simulated time a finished policy waits for the world to 
 INHERITED_S = 1.0
 REFLEX = "reflex: "  # how robot_sim's fault names a latched reflex (pam.robot.safety)
 RECOVERY_WAIT_S = 2.0  # wall s for an ErrorRecovery to show in RobotState
+# wall s a view the policy reads may go without a frame: robot_sim renders 10 frames per
+# simulated second by default, so from --rate 0.1 up a frame comes every wall second or
+# sooner; a source that stopped (robot_sim without --render) is named within 2 s.
+FRAME_TIMEOUT_S = 2.0
+
+
+def missing_views_reason(missing: list[str], views: tuple[str, ...], timeout_s: float) -> str:
+    """Why an episode ended for want of frames, and what robot_sim needs for them."""
+    hint = "start robot_sim with --render WxH"
+    if "wrist" in missing:
+        hint += " (and without --no-wrist)"
+    return (
+        f"no camera frame of view {', '.join(repr(v) for v in missing)} for {timeout_s:g} s "
+        f"(the policy reads {', '.join(views)}): {hint}"
+    )
 
 
 class BusDeskWorld(RobotSimWorld):
@@ -114,10 +134,16 @@ class BusArmRuntime:
         robot: str,
         world: BusDeskWorld,
         *,
+        views: tuple[str, ...] = (),
         state_timeout_s: float = 5.0,
+        frame_timeout_s: float = FRAME_TIMEOUT_S,
     ) -> None:
+        """``views``: camera views to subscribe to at once (the policy's, known at start);
+        a policy's other views are subscribed to when its episode starts."""
         self.session, self.world = session, world
-        self.state_timeout_s = state_timeout_s
+        self.state_timeout_s, self.frame_timeout_s = state_timeout_s, frame_timeout_s
+        self.frames = BusFrames(session, robot, views)
+        self._views: tuple[str, ...] = ()  # what the running policy reads
         self._cond = threading.Condition()
         self._state: robot_pb2.RobotState | None = None
         self._count = 0
@@ -165,6 +191,8 @@ class BusArmRuntime:
         policy.reset()
         self._first_command, self._done_at = None, None
         self._recover()
+        self._views = wanted_views(policy)
+        self.frames.watch(self._views)
         with self._cond:
             self._used = self._count
             self._inherited = self._state.fault if self._state is not None else None
@@ -177,6 +205,19 @@ class BusArmRuntime:
         if (why := self._fault(state)) is not None:
             return Outcome(False, why, 0.0)
         obs = self._observe(state, task)
+        if self._views:
+            if missing := self.frames.stale(self._views, self.frame_timeout_s):
+                self._stop(state)
+                why = missing_views_reason(missing, self._views, self.frame_timeout_s)
+                return Outcome(False, why, 0.0)
+            if self.frames.waiting(self._views):  # just subscribed: the first frames are due
+                self._command(pose_from_proto(state.ee_pose), self._width(state), t)
+                return None
+            try:
+                obs["images"] = self.frames.images(self._views)
+            except FrameError as exc:
+                self._stop(state)
+                return Outcome(False, str(exc), 0.0)
         action = policy.act(obs)
         if policy.outcome is None:
             self._command(action.ee_pose, action.gripper_width, t)
@@ -191,11 +232,10 @@ class BusArmRuntime:
         with self._cond:
             state = self._state
         if state is not None:
-            t = state.time.t_s
-            self._command(pose_from_proto(state.ee_pose), self._width(state), t)
-            self._end_stream(t)
+            self._stop(state)
 
     def close(self) -> None:
+        self.frames.close()
         self._sub.undeclare()
         self._pub.undeclare()
         self._recover_pub.undeclare()
@@ -274,6 +314,12 @@ class BusArmRuntime:
             state = self._state
         self._command(pose_from_proto(state.ee_pose), self._width(state), t)
         return None
+
+    def _stop(self, state: robot_pb2.RobotState) -> None:
+        """Hold at the measured pose (the gripper as last commanded), then end the stream."""
+        t = state.time.t_s
+        self._command(pose_from_proto(state.ee_pose), self._width(state), t)
+        self._end_stream(t)
 
     def _width(self, state: robot_pb2.RobotState) -> float:
         """The gripper opening last commanded (the measured one if none yet): holding the
