@@ -293,6 +293,7 @@ class Executor:
             if judge_placement and outcome is None:
                 settled = settled + 1 if self._placed(job) else 0
                 if settled >= SETTLE_TICKS:
+                    self.runtime.hold()  # the policy would go on: stop the arm there
                     outcome = Outcome(True, "", self.runtime.time - t0)
             if outcome is not None:
                 return self._judge(job, outcome, before)
