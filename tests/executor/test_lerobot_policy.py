@@ -120,3 +120,19 @@ def test_the_service_serves_a_lerobot_checkpoint(tiny_checkpoint):
         stream.close()
     assert [s.phase for s in seen][:2] == [Phase.ACCEPTED, Phase.RUNNING]
     assert seen[-1].phase is Phase.FAILED and seen[-1].reason == "timeout after 0.5 s"
+
+
+@pytest.mark.slow
+def test_the_training_command_writes_a_checkpoint_the_executor_loads(
+    demo_dataset, tmp_path, capsys
+):
+    from pam.executor.training import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["--dataset", str(tmp_path / "none"), "--out", str(tmp_path / "x")])
+    assert info.value.code == 2 and "no LeRobotDataset at" in capsys.readouterr().err
+    out = tmp_path / "ckpt"
+    args = ["--dataset", str(demo_dataset.root), "--out", str(out), "--steps", "1"]
+    assert main([*args, "--batch-size", "2"]) == 0
+    assert "trained 1 steps in" in capsys.readouterr().out
+    assert LeRobotPolicy.load(out).n_action_steps == 10

@@ -5,11 +5,15 @@ This is the test path from demonstrations to a checkpoint the executor can load
 real fine-tuning (pi0.5 as in the paper) uses ``lerobot-train`` on the same dataset. The
 checkpoint is what ``lerobot-train`` writes in ``pretrained_model/``: the config, the
 weights and the pre/post processors with the dataset's normalisation stats.
+
+Run ``python -m pam.executor.training --dataset DIR --out CKPT --steps 200``.
 """
 
 from __future__ import annotations
 
+import argparse
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,3 +99,30 @@ def train_tiny_act(
     pre.save_pretrained(report.checkpoint)
     post.save_pretrained(report.checkpoint)
     return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m pam.executor.training``: a tiny ACT on a recorded dataset, on the CPU."""
+    p = argparse.ArgumentParser(prog="python -m pam.executor.training", description=main.__doc__)
+    p.add_argument("--dataset", required=True, type=Path, help="LeRobotDataset root")
+    p.add_argument("--out", required=True, type=Path, help="checkpoint directory to write")
+    p.add_argument("--repo-id", default=REPO_ID)
+    p.add_argument("--steps", type=int, default=10, help="optimiser steps")
+    p.add_argument("--batch-size", type=int, default=4)
+    args = p.parse_args(argv)
+    if not (args.dataset / "meta" / "info.json").is_file():
+        p.error(f"no LeRobotDataset at {str(args.dataset)!r} (meta/info.json is missing)")
+    if args.steps < 1 or args.batch_size < 1:
+        p.error(f"steps and batch size must be >= 1, got {args.steps} and {args.batch_size}")
+    report = train_tiny_act(
+        args.dataset, args.out, args.repo_id, steps=args.steps, batch_size=args.batch_size
+    )
+    print(
+        f"trained {len(report.losses)} steps in {report.seconds:.1f} s (loss "
+        f"{report.losses[0]:.3f} -> {report.losses[-1]:.3f}); checkpoint in {report.checkpoint}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
