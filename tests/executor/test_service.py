@@ -13,6 +13,8 @@ from pam_executor_service.server import ExecutorServer
 
 from pam.cli.main import main as pam_main
 
+ON_BUS = {"world": "robot_sim", "arm": "bus"}
+
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
@@ -31,6 +33,25 @@ from pam.cli.main import main as pam_main
         ({"max_workers": 0}, "max_workers must be between 1 and 1024, got 0"),
         ({"arm": "buss"}, "did you mean 'bus'?"),
         ({"arm": "bus"}, "arm 'bus' drives robot_sim's arm: it needs world 'robot_sim'"),
+        (
+            {"world": "robot_sim", "policy": "lerobot", "checkpoint": Path(".")},
+            "policy 'lerobot' on world 'robot_sim' needs arm 'bus' (robot_sim --arm physical)",
+        ),
+        ({"record_demos": Path("/tmp/new")}, "it needs world 'robot_sim', arm 'bus' and policy"),
+        (
+            {**ON_BUS, "record_demos": Path(".")},
+            "record_demos directory already exists: '.'",
+        ),
+        (
+            {
+                **ON_BUS,
+                "record_demos": Path("/tmp/x"),
+                "policy": "lerobot",
+                "checkpoint": Path("."),
+            },
+            "record_demos records the skill",
+        ),
+        ({"record_size": (8, 96)}, "record_size must be in 16..1024 per side, got 8x96"),
     ],
 )
 def test_bad_settings_are_refused_with_the_value(kwargs, message):
@@ -63,3 +84,25 @@ def test_pam_serve_lists_the_executor(capsys):
 def test_pam_serve_executor_rejects_a_bad_setting(capsys):
     assert pam_main(["serve", "executor", "--policy", "lerobot"]) != 0
     assert "needs a checkpoint directory" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--record-size", "128"], "record size must look like WIDTHxHEIGHT"),
+        (["--record-demos", "."], "record_demos records the skill driving robot_sim's arm"),
+        (["--world", "robot_sim", "--policy", "lerobot", "--checkpoint", "."], "needs arm 'bus'"),
+    ],
+)
+def test_bad_recording_and_lerobot_combinations_exit_2_with_one_line(capsys, args, message):
+    assert pam_main(["serve", "executor", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err, err
+
+
+def test_the_help_says_how_to_record_and_run_lerobot_on_the_bus(capsys):
+    with pytest.raises(SystemExit):
+        pam_main(["serve", "executor", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--record-demos DIR" in out and "--record-size WxH" in out
+    assert "--arm bus --policy lerobot --checkpoint" in out

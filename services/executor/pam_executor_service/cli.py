@@ -28,7 +28,17 @@ def config_from_args(args: argparse.Namespace) -> ExecutorServiceConfig:
         robot=args.robot,
         zenoh=zenoh_config_from_args(args),
         arm=args.arm,
+        record_demos=Path(args.record_demos) if args.record_demos else None,
+        record_size=_size(args.record_size),
     )
+
+
+def _size(text: str) -> tuple[int, int]:
+    """'128x96' -> (128, 96)."""
+    w, sep, h = text.lower().partition("x")
+    if not sep or not w.isdigit() or not h.isdigit():
+        raise ValueError(f"record size must look like WIDTHxHEIGHT (e.g. 128x96), got {text!r}")
+    return int(w), int(h)
 
 
 def _run(config: ExecutorServiceConfig) -> int:
@@ -49,14 +59,20 @@ def register(services: argparse._SubParsersAction) -> None:
             "at a standalone tabletop (physics in this process), with the embedded skill "
             "controller or a LeRobot checkpoint, or on robot_sim's desk over Zenoh (--world "
             "robot_sim): its scripted arm, or with --arm bus its physical FR3, driven by "
-            "ArmCommand at 20 Hz from RobotState and the scene state. Prints 'executor service listening on "
-            "HOST:PORT' once it accepts calls."
+            "ArmCommand at 20 Hz from RobotState and the scene state (and the camera frames, "
+            "for a LeRobot policy: robot_sim --render WxH). With --record-demos DIR the "
+            "skill's successful tasks on the bus become a LeRobotDataset to train on. "
+            "Prints 'executor service listening on HOST:PORT' once it accepts calls."
         ),
         epilog="examples:\n"
         f"  pam serve executor --addr {DEFAULT_ADDR}\n"
         "  pam serve executor --policy lerobot --checkpoint outputs/pretrained_model\n"
         "  pam serve executor --world robot_sim --zenoh-connect tcp/127.0.0.1:7447\n"
-        "  pam serve executor --world robot_sim --arm bus --zenoh-connect tcp/127.0.0.1:7447",
+        "  pam serve executor --world robot_sim --arm bus --zenoh-connect tcp/127.0.0.1:7447\n"
+        "  pam serve executor --world robot_sim --arm bus --record-demos demos/live "
+        "--record-size 128x96\n"
+        "  pam serve executor --world robot_sim --arm bus --policy lerobot --checkpoint "
+        "outputs/pretrained_model",
     )
     p.add_argument("--addr", default=DEFAULT_ADDR, metavar="HOST:PORT", help="where to listen")
     p.add_argument(
@@ -70,14 +86,28 @@ def register(services: argparse._SubParsersAction) -> None:
         default="scripted",
         choices=ARMS,
         help="with --world robot_sim: scripted = robot_sim's scripted arm does the task "
-        "(sim/pick_place); bus = the skill drives robot_sim's physical FR3 (robot_sim --arm "
-        "physical) with ArmCommand at 20 Hz, reading RobotState and the scene state",
+        "(sim/pick_place); bus = the policy drives robot_sim's physical FR3 (robot_sim --arm "
+        "physical) with ArmCommand at 20 Hz, reading RobotState and the scene state (and, "
+        "for --policy lerobot, the camera frames: robot_sim --render WxH)",
     )
     p.add_argument("--scenario", default="scenario_a", help="catalogue and tabletop objects")
     p.add_argument("--policy", default="skill", choices=POLICIES, help="which policy")
     p.add_argument("--checkpoint", metavar="DIR", help="LeRobot pretrained_model directory")
     p.add_argument("--device", default="cpu", help="torch device of a LeRobot policy")
     p.add_argument("--seed", type=int, default=None, help="jitter the objects' start poses")
+    p.add_argument(
+        "--record-demos",
+        metavar="DIR",
+        help="with --arm bus and the skill: record each successful task into a new "
+        "LeRobotDataset at DIR (must not exist; needs robot_sim --render WxH), finalised on "
+        "SIGTERM",
+    )
+    p.add_argument(
+        "--record-size",
+        default="128x96",
+        metavar="WxH",
+        help="image size of the recorded views (the frames are resized to it)",
+    )
     p.add_argument("--max-task-time", type=float, default=40.0, metavar="S", help="per task")
     p.add_argument("--max-workers", type=int, default=16, metavar="N", help="worker threads")
     p.add_argument(

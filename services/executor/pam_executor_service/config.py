@@ -56,9 +56,16 @@ class ExecutorServiceConfig:
     robot: str = "desk"
     zenoh: ZenohConfig = field(default_factory=ZenohConfig)
     # World 'robot_sim' only. 'scripted': robot_sim's scripted arm does the task (asked on
-    # sim/pick_place). 'bus': the skill drives robot_sim's physical FR3 (robot_sim
-    # --arm physical) over the bus alone: RobotState in, ArmCommand out at 20 Hz.
+    # sim/pick_place). 'bus': the policy drives robot_sim's physical FR3 (robot_sim
+    # --arm physical) over the bus alone: RobotState (and, for a LeRobot policy, the camera
+    # frames) in, ArmCommand out at 20 Hz.
     arm: str = "scripted"
+    # Arm 'bus' with the skill: each task that succeeds becomes an episode of a new
+    # LeRobotDataset (v3) here (it must not exist yet), finalised on shutdown; the
+    # demonstrations a LeRobot policy is trained on, recorded from the live robot.
+    record_demos: Path | None = None
+    # (width, height) of the recorded images; the latest frames are resized to it.
+    record_size: tuple[int, int] = (128, 96)
 
     def __post_init__(self) -> None:
         split_addr(self.addr, DEFAULT_ADDR)
@@ -68,12 +75,27 @@ class ExecutorServiceConfig:
         _one_of("arm", self.arm, ARMS)
         if self.arm == "bus" and self.world != "robot_sim":
             raise ValueError("arm 'bus' drives robot_sim's arm: it needs world 'robot_sim'")
-        if self.world == "robot_sim" and self.policy != "skill":
+        if self.world == "robot_sim" and self.policy != "skill" and self.arm != "bus":
             raise ValueError(
-                "world 'robot_sim' runs the skill (the scripted arm, or the physical one over "
-                "the bus: a LeRobot policy there needs camera views on the bus, not yet): "
-                "policy must be 'skill'"
+                f"policy {self.policy!r} on world 'robot_sim' needs arm 'bus' (robot_sim "
+                "--arm physical): robot_sim's scripted arm runs no policy"
             )
+        if self.record_demos is not None:
+            object.__setattr__(self, "record_demos", Path(self.record_demos))
+            if self.arm != "bus" or self.policy != "skill":
+                raise ValueError(
+                    "record_demos records the skill driving robot_sim's arm: it needs world "
+                    "'robot_sim', arm 'bus' and policy 'skill' (the standalone tabletop "
+                    "records with python -m pam.executor.demos)"
+                )
+            if self.record_demos.exists():
+                raise ValueError(
+                    f"record_demos directory already exists: {str(self.record_demos)!r} "
+                    "(a new dataset needs a new directory)"
+                )
+        w, h = self.record_size
+        if not (16 <= w <= 1024 and 16 <= h <= 1024):
+            raise ValueError(f"record_size must be in 16..1024 per side, got {w}x{h}")
         if self.policy == "lerobot":
             if self.checkpoint is None:
                 raise ValueError("policy 'lerobot' needs a checkpoint directory (--checkpoint DIR)")

@@ -4,7 +4,9 @@
 foreground loop of ``pam serve executor``: start, print the bound address, stop gracefully
 on SIGTERM or SIGINT. The executor drives the standalone tabletop
 (``pam.executor.tabletop``) with in-process physics, or ``robot_sim`` over Zenoh: its
-scripted arm (``pam.executor.robot_sim``) or its physical FR3 (``pam.executor.bus_arm``).
+scripted arm (``pam.executor.robot_sim``) or its physical FR3 (``pam.executor.bus_arm``),
+with the skill (recording its successful tasks with ``--record-demos``:
+``pam.executor.demo_recorder``) or a LeRobot checkpoint.
 """
 
 from __future__ import annotations
@@ -12,12 +14,14 @@ from __future__ import annotations
 import sys
 import threading
 from concurrent import futures
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 import grpc
 
+from pam.executor.demos import VIEWS
 from pam.executor.executor import Executor, ExecutorConfig
 from pam.executor.interface import PolicyFactory, skill_factory
+from pam.executor.runtime import wanted_views
 from pam.executor.status import Phase
 from pam.executor.tabletop import Tabletop, build_tabletop
 from pam.grpc_server import GrpcServer, run_until_stopped
@@ -25,6 +29,10 @@ from pam.memory.catalog import builtin_catalog
 from pam.v1 import executor_pb2, executor_pb2_grpc
 from pam_executor_service.config import ExecutorServiceConfig
 from pam_executor_service.servicer import ExecutorServicer
+
+if TYPE_CHECKING:
+    from pam.executor.demo_recorder import DemoRecorder
+    from pam.executor.lerobot_policy import LeRobotPolicy
 
 SERVICE_NAME = executor_pb2.DESCRIPTOR.services_by_name["ExecutorService"].full_name
 
@@ -50,6 +58,7 @@ class ExecutorServer(GrpcServer):
         self.scene: Tabletop | None = None
         self._zenoh = None
         self._lockstep = None
+        self.recorder: DemoRecorder | None = None
         if executor is None and config.world == "robot_sim":
             executor = self._robot_sim_executor(config)
         if executor is None:
@@ -82,15 +91,23 @@ class ExecutorServer(GrpcServer):
         from pam.bus.session import open_session
         from pam.executor.robot_sim import RobotSimRuntime, RobotSimWorld, sim_policy_factory
 
+        bus = config.arm == "bus"
+        learned = _learned_policy(config) if bus else None  # torch, before the bus
+        if config.record_demos is not None:
+            self.recorder = _recorder(config)
         self._zenoh = open_session(config.zenoh)
         session = self._zenoh.__enter__()
         clock = RemoteClock()
-        if config.arm == "bus":
+        if bus:
             from pam.executor.bus_arm import BusArmRuntime, BusDeskWorld
             from pam.sim.routine import load_routine
 
             world = BusDeskWorld(session, config.robot, load_routine(config.scenario))
-            runtime, factory = BusArmRuntime(session, config.robot, world), world.skill_factory
+            factory = world.skill_factory if learned is None else learned.for_task
+            views = wanted_views(learned) if learned is not None else ()
+            if self.recorder is not None:
+                factory, views = self.recorder.factory(factory), VIEWS
+            runtime = BusArmRuntime(session, config.robot, world, views=views)
             # robot_sim waits for the command answering each RobotState itself, so the
             # tick is done for the executor once the predictor's dispatch is in.
             ready = lambda tick: True  # noqa: E731
@@ -99,11 +116,13 @@ class ExecutorServer(GrpcServer):
             runtime = RobotSimRuntime(session, config.robot, world, clock=clock)
             factory = sim_policy_factory
             ready = lambda tick: executor.idle or clock.waiting_past(tick.now.t_s)  # noqa: E731
-        bus = config.arm == "bus"  # the skill drives the physical arm: it can resume a grasp
+        skill = bus and learned is None  # the skill on the physical arm: it can resume a grasp
         settings = ExecutorConfig(
-            max_task_time=config.max_task_time, success_on_release=bus, resume_held=bus
+            max_task_time=config.max_task_time, success_on_release=skill, resume_held=skill
         )
         executor = Executor(builtin_catalog(config.scenario), world, runtime, factory, settings)
+        if self.recorder is not None:
+            self.recorder.follow(executor)
         self._lockstep = Participant(
             session, config.robot, "executor", clock, after=("predictor",), ready=ready
         )
@@ -116,12 +135,38 @@ class ExecutorServer(GrpcServer):
             self.executor.close()  # cancels the running task, ends every WatchTasks stream
 
     def _release(self) -> None:
+        if self.recorder is not None:  # the executor has stopped: the last episode is in
+            report = self.recorder.close()
+            print(
+                f"demos: {report.episodes} episodes, {report.frames} frames in {report.root}",
+                flush=True,
+            )
         if self._lockstep is not None:
             self._lockstep.close()
         if self.scene is not None:
             self.scene.close()
         if self._zenoh is not None:
             self._zenoh.__exit__(None, None, None)
+
+
+def _learned_policy(config: ExecutorServiceConfig) -> LeRobotPolicy | None:
+    """The LeRobot policy that drives robot_sim's arm (``--arm bus``); None: the skill."""
+    if config.policy != "lerobot":
+        return None
+    from pam.executor.lerobot_policy import LeRobotPolicy  # torch only when asked for
+    from pam.sim.arm_scene import workspace
+
+    assert config.checkpoint is not None
+    return LeRobotPolicy.load(config.checkpoint, device=config.device, workspace=workspace())
+
+
+def _recorder(config: ExecutorServiceConfig) -> DemoRecorder:
+    """The recorder of ``--record-demos DIR``: a new dataset, one line per episode."""
+    from pam.executor.demo_recorder import DemoRecorder  # LeRobot only when recording
+
+    assert config.record_demos is not None
+    w, h = config.record_size
+    return DemoRecorder(config.record_demos, (h, w), say=lambda line: print(line, flush=True))
 
 
 def _log_outcomes(executor: Executor) -> None:
