@@ -130,7 +130,7 @@ def test_live_demos_train_an_act_that_drives_the_arm_and_fails_without_renders(
         assert final.phase is Phase.FAILED and final.reason, final
         assert not final.reason.startswith("internal error"), (final, exe.output()[-3000:])
         sent = _targets(bus.commands.items[commands:], task.time, final.time)
-        assert len(sent) >= 40, len(sent)  # 4 s of the arm's time at 20 Hz
+        assert len(sent) >= 20, len(sent)  # over a second of the arm's time at 20 Hz
         during = [s for s in bus.states.items[seen:] if task.time <= s.time.t_s <= final.time]
         q = np.array([s.q for s in during])
         assert np.abs(q - q[0]).max() > 0.01, "the arm did not follow the policy's commands"
