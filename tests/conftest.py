@@ -1,12 +1,14 @@
-"""Fixtures every test folder may use: a throwaway PostgreSQL cluster."""
+"""Fixtures every test folder may use: a throwaway PostgreSQL cluster, two Zenoh peers."""
 
 from __future__ import annotations
 
 import itertools
+import socket
 from collections.abc import Iterator
 
 import pytest
 
+from pam.bus.session import ZenohConfig, open_session
 from pam.memory.pg_local import LocalPostgres, PostgresUnavailable
 
 
@@ -28,3 +30,21 @@ def pg_url(postgres: LocalPostgres) -> str:
 
 
 _DATABASES = itertools.count(1)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def zenoh_pair():
+    """Two peers on loopback: A listens, B connects; multicast scouting off."""
+    port = free_port()
+    a_cfg = ZenohConfig(listen=(f"tcp/127.0.0.1:{port}",))
+    b_cfg = ZenohConfig(
+        connect=(f"tcp/127.0.0.1:{port}",), listen=(f"tcp/127.0.0.1:{free_port()}",)
+    )
+    with open_session(a_cfg) as a, open_session(b_cfg) as b:
+        yield a, b, port

@@ -10,7 +10,7 @@ from pam.bus.clock import RemoteClock
 from pam.bus.lockstep import Coordinator, Participant
 from pam.bus.session import ZenohConfig, open_session, publish
 from pam.v1 import common_pb2
-from tests.bus.conftest import free_port
+from tests.conftest import free_port
 
 
 def _until(pred, timeout: float = 10.0) -> bool:

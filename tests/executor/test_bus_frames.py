@@ -3,37 +3,19 @@ to RGB on read; views age by an injected wall clock."""
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
 import cv2
 import numpy as np
-import pytest
 
 from pam.bus import keys
-from pam.bus.session import ZenohConfig, open_session, publish
+from pam.bus.session import publish
 from pam.executor.bus_arm import missing_views_reason
 from pam.executor.bus_frames import BusFrames, FrameError
 from pam.v1 import perception_pb2
 
 ROBOT = "desk7"
-
-
-def _port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture
-def peers():
-    """Two peers on loopback (multicast scouting off): the source and the executor."""
-    port = _port()
-    a = ZenohConfig(listen=(f"tcp/127.0.0.1:{port}",))
-    b = ZenohConfig(connect=(f"tcp/127.0.0.1:{port}",), listen=(f"tcp/127.0.0.1:{_port()}",))
-    with open_session(a) as source, open_session(b) as executor:
-        yield source, executor
 
 
 def _jpeg(view: str, rgb: tuple[int, int, int], seq: int) -> perception_pb2.Frame:
@@ -55,8 +37,8 @@ def _send_until(source, frames: BusFrames, frame: perception_pb2.Frame, done) ->
         threading.Event().wait(0.02)
 
 
-def test_latest_frames_decode_to_rgb_and_age_by_the_wall_clock(peers) -> None:
-    source, executor = peers
+def test_latest_frames_decode_to_rgb_and_age_by_the_wall_clock(zenoh_pair) -> None:
+    source, executor, _ = zenoh_pair  # the source and the executor
     now = [100.0]
     frames = BusFrames(executor, ROBOT, ("left_back",), clock=lambda: now[0])
     frames.watch(("left_back", "wrist"))  # one subscriber per view, however often asked

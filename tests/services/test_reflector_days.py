@@ -23,7 +23,7 @@ from pam.day.transfer import RecordingServer
 from pam.sim.generate import generate_day
 from pam.sim.routine import load_routine
 from pam.v1 import common_pb2, decision_pb2
-from tests.bus.conftest import free_port
+from tests.conftest import free_port
 
 
 class Clock:

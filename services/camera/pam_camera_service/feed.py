@@ -5,23 +5,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from pam.perception.wire import frame_bgr as decode  # ValueError when it does not decode
 from pam.v1 import perception_pb2
 
 JPEG = perception_pb2.IMAGE_ENCODING_JPEG
-RGB8 = perception_pb2.IMAGE_ENCODING_RGB8
-
-
-def decode(frame: perception_pb2.Frame) -> np.ndarray:
-    """A Frame's image as BGR uint8 (H x W x 3); ValueError when it cannot be decoded."""
-    if frame.encoding == RGB8:
-        rgb = np.frombuffer(frame.data, np.uint8)
-        if rgb.size != frame.width * frame.height * 3:
-            raise ValueError(f"{frame.view}: RGB8 payload of {rgb.size} bytes is not WxHx3")
-        return cv2.cvtColor(rgb.reshape(frame.height, frame.width, 3), cv2.COLOR_RGB2BGR)
-    image = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
-    if image is None:
-        raise ValueError(f"{frame.view}: payload is not a decodable image")
-    return image
 
 
 def encode_jpeg(bgr: np.ndarray, quality: int) -> bytes:

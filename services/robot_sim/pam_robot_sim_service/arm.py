@@ -79,14 +79,17 @@ class BusArm:
         self.day = 0
         self.applied: collections.deque[tuple[int, float]] = collections.deque(maxlen=APPLIED_LOG)
         self._estop_reason: str | None = None  # None: released; else engaged, with the reason
-        self.recoveries = 0  # latched reflexes cleared by an ErrorRecovery today
-        self.reflexes: list[tuple[float, str]] = []
-        self._latched = ""
-        self._reset_stream()
+        self._new_day()
 
     def _put(self, msg: Message) -> None:  # a Zenoh thread: queue only
         self._inbox.put(msg)
         self._wake.set()
+
+    def _new_day(self) -> None:
+        self.recoveries = 0  # latched reflexes cleared by an ErrorRecovery today
+        self.reflexes: list[tuple[float, str]] = []  # (sim time, reason) of each latch
+        self._latched = ""  # the controller's fault at the last period
+        self._reset_stream()
 
     def _reset_stream(self) -> None:
         self._last_seq = 0
@@ -108,10 +111,7 @@ class BusArm:
                 self._estop_reason = msg.reason if msg.engaged else None
         self.live = LiveArm(sim, lambda: self._period(pace, scene))
         self.day = sim.day
-        self.recoveries = 0
-        self.reflexes: list[tuple[float, str]] = []  # (sim time, reason) of each latch
-        self._latched = ""
-        self._reset_stream()
+        self._new_day()
         if self._estop_reason is not None:
             self.live.controller.estop(True)
 

@@ -21,9 +21,8 @@ import zenoh
 
 from pam.bus import keys
 from pam.bus.session import subscribe
+from pam.perception.wire import frame_bgr
 from pam.v1 import perception_pb2
-
-RGB8 = perception_pb2.IMAGE_ENCODING_RGB8
 
 
 class FrameError(ValueError):
@@ -32,15 +31,10 @@ class FrameError(ValueError):
 
 def decode_rgb(frame: perception_pb2.Frame) -> np.ndarray:
     """A Frame's image as (H, W, 3) uint8 RGB (JPEG, PNG or raw RGB8); FrameError if not."""
-    if frame.encoding == RGB8:
-        rgb = np.frombuffer(frame.data, np.uint8)
-        if rgb.size != frame.width * frame.height * 3:
-            raise FrameError(f"view {frame.view!r}: RGB8 payload of {rgb.size} bytes is not WxHx3")
-        return rgb.reshape(frame.height, frame.width, 3).copy()
-    bgr = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
-    if bgr is None:
-        raise FrameError(f"view {frame.view!r}: the frame is not a decodable image")
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    try:
+        return cv2.cvtColor(frame_bgr(frame), cv2.COLOR_BGR2RGB)
+    except ValueError as exc:
+        raise FrameError(str(exc)) from None
 
 
 class BusFrames:

@@ -1,9 +1,15 @@
-"""Perception values <-> pam.v1 messages (SceneEvent, SceneState), both ways."""
+"""Perception values <-> pam.v1 messages (SceneEvent, SceneState), both ways; a Frame's
+pixels."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pam.perception.model import ObjectSeen, SceneEvent, SceneState
 from pam.v1 import common_pb2, perception_pb2
+
+if TYPE_CHECKING:
+    import numpy as np
 
 _TO_PB = {
     name.removeprefix("OBJECT_PLACE_").lower(): value
@@ -81,3 +87,20 @@ def state_from_pb(msg: perception_pb2.SceneState) -> SceneState:
         objects=tuple(objects),
         activity=msg.person.activity,
     )
+
+
+def frame_bgr(frame: perception_pb2.Frame) -> np.ndarray:
+    """A Frame's image as (H, W, 3) uint8 BGR, OpenCV's order (JPEG, PNG or raw RGB8);
+    ValueError naming the view when it cannot be decoded."""
+    import cv2  # the sim extra's; not needed by the rest of this module
+    import numpy as np
+
+    if frame.encoding == perception_pb2.IMAGE_ENCODING_RGB8:
+        rgb = np.frombuffer(frame.data, np.uint8)
+        if rgb.size != frame.width * frame.height * 3:
+            raise ValueError(f"view {frame.view!r}: RGB8 payload of {rgb.size} bytes is not WxHx3")
+        return cv2.cvtColor(rgb.reshape(frame.height, frame.width, 3), cv2.COLOR_RGB2BGR)
+    image = cv2.imdecode(np.frombuffer(frame.data, np.uint8), cv2.IMREAD_COLOR)
+    if image is None:
+        raise ValueError(f"view {frame.view!r}: the frame is not a decodable image")
+    return image
