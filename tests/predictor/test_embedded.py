@@ -280,6 +280,11 @@ def test_phase_tracking_survives_a_missed_transition():
     assert p.state == "with_needle"
 
 
+def _on(obj, t, caption):
+    """An event of the person's about ``obj``."""
+    return SceneEvent(t=t, caption=caption, actor="person", objects=(obj,))
+
+
 def test_more_of_the_current_phase_skips_nothing_even_like_a_later_recurrence():
     """Opening the laptop, then working on it: the same phase, though 'working on the
     laptop' is also like the laptop phase that comes back after the wipe."""
@@ -294,15 +299,19 @@ def test_more_of_the_current_phase_skips_nothing_even_like_a_later_recurrence():
     )  # fmt: skip
     p = EmbeddedPredictor(SEW, memory)
 
-    def on(obj, t, caption):
-        return SceneEvent(t=t, caption=caption, actor="person", objects=(obj,))
-
-    opened = on("laptop", 10, "Person flips the laptop open")
-    live(p, [opened, on("laptop", 11, "Person begins working on the laptop")], 12)
+    opened = _on("laptop", 10, "Person flips the laptop open")
+    live(p, [opened, _on("laptop", 11, "Person begins working on the laptop")], 12)
+    assert p.state == "with_laptop"
+    # The robot's own work in between is not the person going through another phase.
+    p.reset()
+    robot = SceneEvent(
+        t=10.5, caption="The robot picks up the phone", actor="robot", objects=("phone",)
+    )
+    live(p, [opened, robot, _on("laptop", 11, "Person begins working on the laptop")], 12)
     assert p.state == "with_laptop"
     # An event about another object still skips a phase whose entry was missed.
     p.reset()
-    live(p, [opened, on("wet wipe", 30, "Person puts the wet wipe down"), on("laptop", 40, "Person begins working on the laptop")], 41)  # fmt: skip
+    live(p, [opened, _on("wet wipe", 30, "Person puts the wet wipe down"), _on("laptop", 40, "Person begins working on the laptop")], 41)  # fmt: skip
     assert p.state == "with_laptop_after_wipe"
 
 
@@ -324,3 +333,23 @@ def test_the_phase_just_left_keeps_its_rules_for_the_event_that_left_it():
     assert p.state == "with_book"
     assert out.task_index == THIMBLE, out
     assert "left at 2 s" in out.reasoning
+
+
+def test_the_object_a_phase_is_about_goes_on_with_it_whatever_entered_it():
+    """Entered on opening the notebook, the phase is about the pencil case (its description
+    says so): handling the pencil case goes on with it, though it is like the entry of the
+    pencil-case phase that a closed notebook leads to."""
+    memory = FsmMemory(
+        initial_state="arriving",
+        states=(
+            State("arriving", next=(Transition("with_pencil_case_after_crackers", "Person opens the notebook"),)),
+            State("with_pencil_case_after_crackers", description="The person is busy with the pencil case again, after the crackers.",
+                  next=(Transition("with_notebook", "Person closes the notebook"),)),
+            State("with_notebook", next=(Transition("with_pencil_case", "Person handles the pencil case"),)),
+            State("with_pencil_case"),
+        ),
+    )  # fmt: skip
+    p = EmbeddedPredictor(SEW, memory)
+
+    live(p, [_on("notebook", 10, "Person opens the notebook"), _on("pencil case", 10, "Person handles the pencil case")], 12)  # fmt: skip
+    assert p.state == "with_pencil_case_after_crackers"

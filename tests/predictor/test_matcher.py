@@ -291,3 +291,15 @@ def test_a_recorded_signature_recognises_other_words_and_tells_objects_apart(emb
     assert matcher.match_rules([SceneEvent(3.0, "Pouring")], [other])[0].score == VETOED
     # Unrelated words get no help from a signature.
     assert with_signature(0.1, frozenset(seen), frozenset(seen)) == 0.1
+
+
+def test_the_same_words_after_an_object_turned_into_another_state_do_not_match():
+    from pam.predictor.matcher import with_signature
+
+    emptied = frozenset({"flask:hand>near_person", "flask:state>empty"})
+    opened = frozenset({"flask:hand>near_person", "flask:state>opened"})
+    assert with_signature(0.9, emptied, opened) == VETOED
+    assert with_signature(0.9, emptied, emptied) == 0.9
+    # No change of state seen (or another object's): nothing says it was not the moment.
+    assert with_signature(0.9, emptied, frozenset({"flask:hand>near_person"})) == 0.9
+    assert with_signature(0.9, emptied, frozenset({"lamp:state>on"})) == 0.9

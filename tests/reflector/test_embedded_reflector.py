@@ -397,8 +397,9 @@ annotations:
   S4: {from: {kind: eat, object: biscuits, at: end}, occurrence: 2}
   S5: {from: {kind: use, object: needle, at: end}, occurrence: 2}
 variants:
-  day1: {description: The only day.}
-days: [day1]
+  day1: {description: The first day.}
+  day2: {description: No biscuits before the tea., remove: [eat_first]}
+days: [day1, day2]
 """
 
 
@@ -425,3 +426,112 @@ def test_a_phase_that_recurs_in_another_context_is_another_state(tmp_path):
     assert isinstance(lst, ListMemory)
     fsm_tasks = sorted(r.action for _, r in fsm.iter_rules())
     assert sorted(r.action for r in lst.rules) == fsm_tasks
+
+
+# A thermos drunk from twice while knitting, written for this test: the same words after each
+# drink ("puts the thermos down"), but only the second leaves it empty; then it is thrown out.
+KNITTING = """
+format: pam.routine/v1
+name: knitting_test
+description: Knitting with a thermos of tea.
+catalog:
+  name: knitting_test
+  tasks:
+    - {id: K1, action: Pick up the thermos and place it next to the person.}
+    - {id: K2, action: Pick up the thermos and place it in the trash can.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: thermos, start: storage, shape: cylinder, size: [0.03, 0.08], color: [0.2, 0.5, 0.3], at: [0.3, 0.2]}
+  - {name: yarn, start: near_person, shape: box, size: [0.06, 0.06, 0.05], color: [0.9, 0.3, 0.5], at: [0.1, 0.05]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 6, activity: sitting still}
+  - name: knitting
+    steps:
+      - {id: fetch_thermos, do: fetch_from_storage, object: thermos, duration: 6}
+      - {id: sip_first, do: drink, object: thermos, duration: 5, sets: {thermos: opened}}
+      - {id: knit_first, do: use, object: yarn, duration: 25}
+      - {id: sip_last, do: drink, object: thermos, duration: 5, sets: {thermos: empty}}
+      - {id: knit_more, do: use, object: yarn, duration: 20}
+      - {id: throw_thermos, do: throw_away, object: thermos, duration: 5}
+      - {id: knit_last, do: use, object: yarn, duration: 15}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  K1: {from: {kind: sit_down}}
+  K2: {from: {kind: drink, object: thermos, state: empty}}
+variants:
+  day1: {description: The only day.}
+days: [day1]
+"""
+
+
+@pytest.mark.parametrize("kind", ["fsm", "list"])
+def test_throwing_out_is_cued_as_soon_as_the_object_is_done_with(tmp_path, kind):
+    """The rule that throws the thermos out fires on the person putting it down after the
+    drink that emptied it: the earliest cue about it once they were done with it, with the
+    change of state that tells it from the same words after the first drink."""
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING)
+    knitting = load_routine(path)
+    generate_day(knitting, 1, 5, tmp_path)
+    day = load_day(tmp_path / "day_01", check_frames=False)
+    memory = EmbeddedReflector(kind, knitting.catalog).reflect(day.observation(), None).memory
+    acts = day.truth.actions
+    last_sip = max(a.t_end for a in acts if a.kind == "drink")
+    thrown = next(a.t_start for a in acts if a.kind == "throw_away")
+    (rule,) = [r for _, r in memory.iter_rules() if r.action.endswith("in the trash can.")]
+    (prov,) = rule.meta.provenance
+    assert abs(prov.t_start_s - last_sip) < 3.0, (prov, last_sip)
+    assert "thermos:state>empty" in prov.signature
+    assert abs(prov.t_end_s - thrown) < 3.0  # held until the person threw it out
+
+
+def test_the_next_day_the_first_drink_does_not_throw_the_thermos_out(tmp_path):
+    """Day 2 with day 1's memory: the rule fires after the drink that empties the thermos and
+    stays due until the person throws it out, not after the first drink, worded the same."""
+    from pam.predictor.embedded import EmbeddedPredictor
+    from pam.predictor.replay import replay
+
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING.replace("days: [day1]", "days: [day1, day1]"))
+    knitting = load_routine(path)
+    for d in (1, 2):
+        generate_day(knitting, d, 11, tmp_path)
+    day1, day2 = (load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in (1, 2))
+    memory = EmbeddedReflector("fsm", knitting.catalog).reflect(day1.observation(), None).memory
+    decisions = replay(EmbeddedPredictor(knitting.catalog, memory), day2)
+    acts = day2.truth.actions
+    sips = sorted(a.t_end for a in acts if a.kind == "drink")
+    thrown = next(a.t_start for a in acts if a.kind == "throw_away")
+    discard = knitting.catalog.index_of("Pick up the thermos and place it in the trash can.")
+    fired = [d.t for d in decisions if d.prediction.task_index == discard]
+    assert fired, "the thermos was never thrown out"
+    # After the first drink, at most the one tick before the tracker has settled what the
+    # thermos turned into (opened, not empty); then it is withdrawn, not held.
+    early = [t for t in fired if t < sips[-1] - 1.0]
+    assert len(early) <= 1, (early, sips)
+    late = [t for t in fired if t >= sips[-1] - 1.0]
+    assert late and late[0] < sips[-1] + 4.0, (late[:3], sips)
+    assert max(late) > thrown - 4.0, (late[-3:], thrown)
+
+
+def test_a_state_keeps_its_name_on_a_day_that_misses_the_first_context(tmp_path):
+    """On a day without biscuits before the tea, the biscuits after it are still the state
+    the memory already has for them after the tea, not the name of the ones before it."""
+    path = tmp_path / "sewing_test.yaml"
+    path.write_text(SEWING)
+    sewing = load_routine(path)
+    reflector = EmbeddedReflector("fsm", sewing.catalog)
+    memory = None
+    for d in (1, 2):
+        generate_day(sewing, d, 3, tmp_path)
+        obs = load_day(tmp_path / f"day_{d:02d}", check_frames=False).observation()
+        memory = reflector.reflect(obs, memory).memory
+        after_tea = [t.to for t in memory.state("with_teacup").next]
+        assert after_tea == ["with_biscuits_after_teacup"], (d, after_tea)

@@ -30,7 +30,10 @@ see it in its frames, while all of these hold (``_Due``):
 - the tracker still sees the task's object where it was when the cue fired (not yet where
   the task would put it), and nobody holds or touches it (the person has not started
   doing it); a person seated when the cue fired is still seated;
-- no later event has the person taking, putting back or throwing away that object.
+- no later event has the person taking, putting back or throwing away that object;
+- its cue, while still in the window, still matches the rule once the tracker has settled
+  what changed around it (the same words after the drink that opened the can, not the one
+  that emptied it, are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
 A released task is not held again on a cue older than its release. Candidates are ranked
 by the time of their cue, the most recent first (the freshest need, as the paper's labels
@@ -87,6 +90,7 @@ class _Due:
     until: float
     place: str | None  # where the tracker saw the task's object when the cue fired
     seated: bool  # whether the tracker saw the person seated then
+    rule: int = -1  # the position of the rule that fired (-1: unknown)
 
 
 def generic_memory(catalog: TaskCatalog) -> ListMemory:
@@ -155,6 +159,7 @@ class EmbeddedPredictor:
         self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
         self._left: tuple[str | None, float] = (None, -math.inf)  # phase last left, and when
         self._entries: dict[str, tuple[str, ...]] = {}  # phase -> the cues that enter it
+        self._about: dict[str, str] = {}  # phase -> its description (what the person does)
         self._phase_objects: set[str] = set()  # objects of the events seen in this phase
         self.calls = 0
         self.set_memory(memory)
@@ -176,7 +181,9 @@ class EmbeddedPredictor:
                 else {}
             )
             self._entries = {}
+            self._about = {}
             if isinstance(memory, FsmMemory):
+                self._about = {st.id: st.description for st in memory.states}
                 for st in memory.states:
                     for t in st.next:
                         self._entries[t.to] = (*self._entries.get(t.to, ()), *split_clauses(t.on))
@@ -252,7 +259,8 @@ class EmbeddedPredictor:
         """Move through the FSM on each new event, in time order (see ``_move``)."""
         assert isinstance(self._memory, FsmMemory)
         for event in sorted(new_events, key=lambda e: e.t):
-            objects = set(profile_event(event, self.vocab).objects)
+            prof = profile_event(event, self.vocab)
+            objects = set() if prof.by_robot else set(prof.objects)  # the robot's own work
             matches = self._matcher.match_transitions([event], self._sigs([event]))
             moved = self._move(
                 [
@@ -270,14 +278,16 @@ class EmbeddedPredictor:
 
     def _continues_phase(self, objects: set[str]) -> bool:
         """Whether an event about ``objects`` goes on with the current phase: one of them is
-        named by a cue that enters the phase (opening a box, then working with it), and no
-        event about another object was seen since (the person may then have gone through a
-        phase whose entry was missed)."""
+        named by a cue that enters the phase (opening a box, then working with it) or is the
+        first object its description names (what the person is busy with in it), and no event
+        about another object was seen since (the person may then have gone through a phase
+        whose entry was missed)."""
         entry = {
             o
             for cue in self._entries.get(self._state or "", ())
             for o in profile_text(cue, self.vocab).objects
         }
+        entry.update(profile_text(self._about.get(self._state or "", ""), self.vocab).objects[:1])
         return bool(objects & entry) and self._phase_objects <= entry
 
     def _move(self, scored: list[tuple[str, str, float]], may_skip: bool = True) -> str | None:
@@ -349,7 +359,8 @@ class EmbeddedPredictor:
             if index not in found or key > found[index][0]:
                 why = f"{near[2]}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
                 found[index] = (key, why)
-            self._hold(index, cue_t, self._spans.get(pos, 0.0), window)
+            self._hold(index, cue_t, self._spans.get(pos, 0.0), window, pos)
+        self._withdrawn(recent, matches, window)
         rank = {k: v[0] for k, v in found.items()}
         for k, due in self._due.items():
             rank.setdefault(k, (due.cue_t, -2, -math.inf))
@@ -388,7 +399,20 @@ class EmbeddedPredictor:
             return 1, cfg.threshold, f"phase {state} (left at {at:.0f} s)"
         return None
 
-    def _hold(self, index: int, cue_t: float, span: float, window: Observation) -> None:
+    def _withdrawn(self, recent: list[SceneEvent], matches, window: Observation) -> None:
+        """Release a held task whose cue, still in the window, no longer matches its rule: what
+        the tracker has seen settle since says it was something else (the can the cue was
+        about turned out opened, not emptied)."""
+        for k, due in list(self._due.items()):
+            if due.rule < 0 or not any(abs(e.t - due.cue_t) < 1e-6 for e in recent):
+                continue
+            if matches[due.rule].score < self.config.threshold:
+                del self._due[k]
+                self._released[k] = window.t
+
+    def _hold(
+        self, index: int, cue_t: float, span: float, window: Observation, rule: int = -1
+    ) -> None:
         """Keep task ``index`` due after its cue at ``cue_t`` (for ``span`` s at most)."""
         if span <= 0 or cue_t < self._released.get(index, -math.inf):
             return
@@ -398,7 +422,7 @@ class EmbeddedPredictor:
         place, held = self._object_place(index, window)
         if held or (place is not None and place == destination(self.catalog[index].location)):
             return
-        self._due[index] = _Due(cue_t, cue_t + span, place, _seated(window))
+        self._due[index] = _Due(cue_t, cue_t + span, place, _seated(window), rule)
 
 
 __all__ = [

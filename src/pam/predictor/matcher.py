@@ -44,14 +44,29 @@ def _held(signature: frozenset[str]) -> frozenset[str]:
     return frozenset(x for x in signature if x.startswith("hold:"))
 
 
+def _states(signature: frozenset[str]) -> dict[str, str]:
+    """object -> the state it was seen turning into ('jug:state>empty' -> {'jug': 'empty'})."""
+    out = {}
+    for x in signature:
+        name, sep, state = x.partition(":state>")
+        if sep:
+            out[name] = state
+    return out
+
+
 def with_signature(score: float, cue: frozenset[str], event: frozenset[str]) -> float:
     """``score`` raised when the cue's and the event's signatures say the same happened;
     ``VETOED`` when both say what the person had in hand and it was not the same thing
-    (the same words about another object: 'pouring' the one jug, then the other)."""
+    (the same words about another object: 'pouring' the one jug, then the other), or both
+    saw one object turn into a state and not the same one (the same words after the first
+    sip, which opened the can, and after the last, which emptied it)."""
     if score <= VETOED or not cue or not event:
         return score
     held_cue, held_event = _held(cue), _held(event)
     if held_cue and held_event and not held_cue & held_event:
+        return VETOED
+    turned_cue, turned_event = _states(cue), _states(event)
+    if any(turned_event.get(o, s) != s for o, s in turned_cue.items()):
         return VETOED
     if score < SIGNATURE_TEXT_MIN:
         return score

@@ -9,17 +9,23 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    object of activity; the time before the first is ``arriving`` and the time after the
    person gets up for good is ``leaving``. A phase that recurs after what it first
    followed is the same state (a loop); one that recurs in another context (after another
-   phase) is another state, so the same cue can call for different help in each.
+   phase) is another state, so the same cue can call for different help in each. Where
+   the prior memory already goes from the phase before to a state of the object, the
+   phase is that state, whatever the day's first context was.
    A transition fires on the event perceived as the next phase began.
 2. **Take-over opportunities**: every move of the person's that a catalogue task could
    have done for them, read from the tracker: an object taken out of storage (bring it),
    put back into storage (put it away), thrown in the trash (discard it), and an object the
    person used and left on the desk when they went (clear it). Rules only ever mirror these.
-3. **Cues**: for each opportunity, the latest perceived event before the person acted that
-   the person produces whether or not the robot helps: never a robot event, never an event
-   of taking, fetching, putting back or throwing away (the robot may pre-empt those; read
-   from the event's structured kind, else from its words, and from the tracker: a
-   transport that ends as the event is reported), and not one in which the person is busy
+3. **Cues**: for each opportunity, a perceived event before the person acted that
+   the person produces whether or not the robot helps. To bring something, the latest such
+   event; to put something away or throw it out, the earliest one about the object itself
+   after the person was last done with it (let go of it, on the desk), if nothing like it
+   was seen earlier in the same phase (that day, for the list memory) while the person
+   still had use for the object, else the latest (``_Day.preferred``). Never a robot event,
+   never an event of taking, fetching, putting back or throwing away (the robot may
+   pre-empt those; read from the event's structured kind, else from its words, and from
+   the tracker: a transport that ends as the event is reported), and not one in which the person is busy
    with the rule's own object (same-object triggers are forbidden; letting go of it, as
    after using it, is allowed for putting it away). The rule goes into the phase in which
    its cue occurred. Its provenance spans from the cue to the moment help stopped being
@@ -63,7 +69,7 @@ from pam.memory.model import (
 from pam.perception import ON_DESK, DayObservation, SceneEvent
 from pam.perception.timeline import OUT_OF_REACH, Timeline
 from pam.predictor.cues import CueProfile, Vocabulary, conflict, profile_event, profile_text
-from pam.predictor.matcher import DEFAULT_THRESHOLD, Embedder
+from pam.predictor.matcher import DEFAULT_THRESHOLD, Embedder, with_signature
 from pam.reflector.reflection import MemoryKind, Reflection
 
 BRING, STORE, DISCARD = "next to the person", "in the designated storage area", "in the trash can"
@@ -123,7 +129,7 @@ def context_id(name: str, before: str, first_before: str) -> str:
     'arriving'): 'with_<name>' where it follows what its first occurrence followed, else
     'with_<name>_after_<before>'."""
     pid = phase_id(name)
-    if before == first_before:
+    if phase_id(before) == phase_id(first_before):
         return pid
     return f"{pid}_after_{phase_id(before).removeprefix('with_')}"
 
@@ -230,10 +236,20 @@ class _Day:
                 elif m.to in ("storage", "trash") and m.source not in OUT_OF_REACH:
                     task = self.r.task_of(name, STORE if m.to == "storage" else DISCARD)
                     if task is not None:
-                        out.append(Opportunity(task, m.start, last_use, name, False))
+                        lower = max(last_use, self._last_touched(name, m.start))
+                        out.append(Opportunity(task, m.start, lower, name, False))
                 last_use = m.end
             out.extend(self._leftover(name, moves, left))
         return sorted(out, key=lambda o: o.t)
+
+    def _last_touched(self, name: str, before: float) -> float:
+        """When the person last let go of ``name`` on the desk (eating from it, typing on it)
+        at least a second before ``before``; 0 if they never touched it there."""
+        segs = self.timeline.segments.get(name, [])
+        return max(
+            (s.end for s in segs if s.touched and s.place in ON_DESK and s.end < before - 1.0),
+            default=0.0,
+        )
 
     def _leftover(self, name: str, moves, left: float | None) -> list[Opportunity]:
         """An object the person used and left on the desk when they went."""
@@ -294,26 +310,67 @@ class _Day:
             out.append(e)
         return sorted(out, key=lambda e: e.t, reverse=True)
 
+    def preferred(self, opp: Opportunity, phases: Sequence[Phase]) -> list[SceneEvent]:
+        """An opportunity's valid cues, the one to write first. To bring something: the
+        latest (what the person did just before fetching it). To put something away or
+        throw it out: the earliest reliable one after the person was last done with it (as
+        soon as help is useful), then the rest, latest first. A cue is unreliable when an
+        event like it was seen earlier, in the same phase (FSM) or that day (list), before
+        the person used the object again: it did not mean they were done then."""
+        cands = self.cues(opp)
+        if self.catalog[opp.task].location == BRING:
+            return cands
+        key = self.vocab.key(opp.obj)
+        own = [
+            c
+            for c in reversed(cands)
+            if key in self.profile(c).objects and self._reliable(c, opp, phases)
+        ]
+        return own + [c for c in cands if c not in own]
+
+    def _reliable(self, cue: SceneEvent, opp: Opportunity, phases: Sequence[Phase]) -> bool:
+        where = phase_at(phases, cue.t)
+        sig = self.timeline.signature(cue.t)
+        for e in self.events:
+            if e.t >= opp.lower - 1e-6:
+                break
+            if self.kind == "fsm" and phase_at(phases, e.t) != where:
+                continue
+            if conflict(self.profile(cue), self.profile(e)):
+                continue
+            score = self.r.embedder.similarity(cue.caption, e.caption)
+            score = with_signature(score, sig, self.timeline.signature(e.t))
+            if score >= self.r.threshold:
+                return False
+        return True
+
     # --- phases ---------------------------------------------------------------------------
 
-    def phases(self) -> list[Phase]:
+    def phases(self, prior: Memory | None = None) -> list[Phase]:
         """The day's phases in order (consecutive activities with one object merged). A
         phase starts when the event that announces it was perceived (the one its transition
         fires on), so a rule on that very event belongs to the phase it opens, as the
         predictor sees it. An object's activity that recurs after the same phase as its
         first occurrence of the day is the same state (a loop); after another phase it is
-        another state (``context_id``), so one cue can call for different help in each."""
+        another state (``context_id``), so one cue can call for different help in each.
+        Where ``prior`` already goes from the phase before to a state of this object, that
+        state it is, so a name holds from day to day (a day that misses an object's first
+        context does not give the first name to the second)."""
         out = [Phase("arriving", 0.0, None)]
+        known = _entered(prior)  # (state, object's phase id) -> the state it goes to
         first_after: dict[str, str] = {}  # object -> what its first activity followed
         for act in self.timeline.activities():
             if act.name == out[-1].obj:
                 continue
             before = out[-1].obj or out[-1].phase
             first = first_after.setdefault(act.name, before)
-            pid = context_id(act.name, before, first)
+            pid = known.get((out[-1].phase, phase_id(act.name)))
+            if pid is None:
+                pid = context_id(act.name, before, first)
             event = self._announcing(act.start, act.name, BEGIN)
             start = max(out[-1].start, min(act.start, event.t)) if event else act.start
-            out.append(Phase(pid, start, event, act.name, "" if before == first else before))
+            after = before if "_after_" in pid else ""
+            out.append(Phase(pid, start, event, act.name, after))
         left = self.timeline.left_at()
         if left is not None and left > out[-1].start and len(out) > 1:
             event = self._announcing(left, "", GO)
@@ -350,11 +407,11 @@ class _Day:
     # --- the update -----------------------------------------------------------------------
 
     def reflect(self, prior: Memory | None) -> Memory:
-        phases = self.phases() if self.kind == "fsm" else [Phase("arriving", 0.0, None)]
+        phases = self.phases(prior) if self.kind == "fsm" else [Phase("arriving", 0.0, None)]
         rules = self._rules_by_phase(prior, phases)
         for opp in self.opportunities():
             tid = self.catalog[opp.task].id
-            cands = self.cues(opp)
+            cands = self.preferred(opp, phases)
             if not cands:
                 self.notes.append(f"{tid} at {opp.t:.0f}s: no valid cue")
                 continue
@@ -548,6 +605,16 @@ class _Day:
             )
         initial = prior.initial_state if isinstance(prior, FsmMemory) else phases[0].phase
         return FsmMemory(initial_state=initial, states=tuple(states.values()))
+
+
+def _entered(prior: Memory | None) -> dict[tuple[str, str], str]:
+    """(state, 'with_<object>') -> the first state of that object ``prior`` goes to from it."""
+    out: dict[tuple[str, str], str] = {}
+    if isinstance(prior, FsmMemory):
+        for st in prior.states:
+            for t in st.next:
+                out.setdefault((st.id, t.to.split("_after_")[0]), t.to)
+    return out
 
 
 def _describe(p: Phase) -> str:
