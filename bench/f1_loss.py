@@ -132,8 +132,12 @@ def main() -> int:
     perception = Perception(EVAL_NOISE, captions=args.captions)
     wanted = {int(d) for d in args.score_days.split(",")}
     classes = FN_CLASSES + FP_CLASSES
-    for name in args.routines.split(","):
-        routine = load_routine(name)
+    try:
+        routines = [load_routine(name) for name in args.routines.split(",")]
+    except (FileNotFoundError, ValueError) as e:
+        print(f"f1_loss: --routines: {e}", file=sys.stderr)
+        return 2
+    for routine in routines:
         for kind in args.conditions.split(","):
             share: dict[str, float] = defaultdict(float)
             frames: dict[str, int] = defaultdict(int)
