@@ -31,6 +31,8 @@ def profile(text: str):
         ),
         ("Person finishes pouring cereal", "Person grabs the cereal from the shelf", "polarity"),
         ("Person finishes pouring cereal", "Person puts the cereal back in storage", "polarity"),
+        ("Person lowers the mug", "Person grabs the mug", "polarity"),
+        ("Person brings the spoon back down", "Person picks up a spoon", "polarity"),
         ("Person pours cereal into the bowl", "Person pours milk into the bowl", "object"),
         ("Person finishes pouring milk", "Robot puts the milk down in the storage area", "actor"),
     ],
@@ -54,6 +56,7 @@ def test_conflicts(cue, caption, why):
         ("Person takes a pill", "Person swallows a pill from the medicine bottle"),
         ("Person finishes eating", "Person is done with the bowl"),
         ("Person stops drinking", "Person puts the mug down after drinking"),
+        ("Person lowers the mug", "Person sets the mug down"),
         ("Person leaves the used wet wipe on the desk", "Person places the wet wipe on the desk"),
     ],
 )

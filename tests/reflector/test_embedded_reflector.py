@@ -451,6 +451,7 @@ phases:
       - {id: enter, do: enter, duration: 4}
       - {id: sit_down, do: sit_down, duration: 3}
       - {id: settle, do: idle, duration: 6, activity: sitting still}
+      - {id: open_yarn, do: open, object: yarn, duration: 2}
   - name: knitting
     steps:
       - {id: fetch_thermos, do: fetch_from_storage, object: thermos, duration: 6}
@@ -535,3 +536,22 @@ def test_a_state_keeps_its_name_on_a_day_that_misses_the_first_context(tmp_path)
         memory = reflector.reflect(obs, memory).memory
         after_tea = [t.to for t in memory.state("with_teacup").next]
         assert after_tea == ["with_biscuits_after_teacup"], (d, after_tea)
+
+
+def test_a_cue_leaves_the_robot_time_to_help(tmp_path):
+    """The person opens the yarn bag two seconds before fetching the thermos themselves: too
+    late for the robot to bring it first, so the rule is cued on sitting down, before it."""
+    from pam.reflector.embedded import ROBOT_LEAD_S
+
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING)
+    knitting = load_routine(path)
+    generate_day(knitting, 1, 5, tmp_path)
+    day = load_day(tmp_path / "day_01", check_frames=False)
+    memory = EmbeddedReflector("fsm", knitting.catalog).reflect(day.observation(), None).memory
+    (rule,) = [r for _, r in memory.iter_rules() if r.action.endswith("next to the person.")]
+    (prov,) = rule.meta.provenance
+    fetched = next(a.t_start for a in day.truth.actions if a.kind == "fetch_from_storage")
+    opened = next(a.t_start for a in day.truth.actions if a.kind == "open")
+    assert fetched - opened < ROBOT_LEAD_S  # the later cue was there, and too late
+    assert fetched - prov.t_start_s >= ROBOT_LEAD_S, (prov, fetched)

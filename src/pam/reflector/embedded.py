@@ -18,8 +18,9 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    put back into storage (put it away), thrown in the trash (discard it), and an object the
    person used and left on the desk when they went (clear it). Rules only ever mirror these.
 3. **Cues**: for each opportunity, a perceived event before the person acted that
-   the person produces whether or not the robot helps. To bring something, the latest such
-   event; to put something away or throw it out, the earliest one about the object itself
+   the person produces whether or not the robot helps, at least ``ROBOT_LEAD_S`` before
+   they acted where one is (a later cue leaves the robot no time). To bring something, the
+   latest such event; to put something away or throw it out, the earliest one about the object itself
    after the person was last done with it (let go of it, on the desk), if nothing like it
    was seen earlier in the same phase (that day, for the list memory) while the person
    still had use for the object, else the latest (``_Day.preferred``). Never a robot event,
@@ -79,6 +80,9 @@ REPORT_SLACK_S = 3.0
 BEGIN = frozenset({"start", "open", "take", "sit", "arrive"})
 GO = frozenset({"stand", "leave"})
 MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almost anything)
+# A cue must come this long before the person's own move for the robot to be of help (about
+# one pick-and-place of the embedded skill); later ones are written only when none is earlier.
+ROBOT_LEAD_S = 5.0
 UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
 # A sentence of feedback that asks the robot to stop doing something (’ as typed on phones).
 _STOP = re.compile(
@@ -318,6 +322,9 @@ class _Day:
         event like it was seen earlier, in the same phase (FSM) or that day (list), before
         the person used the object again: it did not mean they were done then."""
         cands = self.cues(opp)
+        if not opp.leftover:  # a cue too close to the person's own move leaves no time to help
+            timely = [c for c in cands if opp.t - c.t >= ROBOT_LEAD_S]
+            cands = timely + [c for c in cands if c not in timely]
         if self.catalog[opp.task].location == BRING:
             return cands
         key = self.vocab.key(opp.obj)
