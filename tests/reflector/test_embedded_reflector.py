@@ -4,6 +4,8 @@ The tests read each day's truth (the action log) to check the memory against wha
 happened; the reflector itself is only ever given ``Day.observation()``.
 """
 
+from dataclasses import replace
+
 import pytest
 
 from pam.day import load_day
@@ -17,7 +19,7 @@ from pam.memory import (
     to_dict,
     validate,
 )
-from pam.perception import DayObservation, RobotOutcome
+from pam.perception import DayObservation, RobotOutcome, SceneEvent
 from pam.perception.timeline import Timeline
 from pam.reflector.embedded import EmbeddedReflector
 from pam.sim.desk import DeskSim
@@ -445,6 +447,7 @@ robot: {reach_s: 2.0, carry_s: 3.0}
 objects:
   - {name: thermos, start: storage, shape: cylinder, size: [0.03, 0.08], color: [0.2, 0.5, 0.3], at: [0.3, 0.2]}
   - {name: yarn, start: near_person, shape: box, size: [0.06, 0.06, 0.05], color: [0.9, 0.3, 0.5], at: [0.1, 0.05]}
+  - {name: phone, start: near_person, shape: box, size: [0.035, 0.07, 0.005], color: [0.1, 0.1, 0.1], at: [-0.2, 0.05]}
 phases:
   - name: arrival
     steps:
@@ -468,6 +471,10 @@ annotations:
   K2: {from: {kind: drink, object: thermos, state: empty}}
 variants:
   day1: {description: The only day.}
+  call_first:
+    description: A phone call between sitting down and the thermos.
+    insert:
+      - {after: open_yarn, step: {id: call, do: use, object: phone, duration: 20}}
 days: [day1]
 """
 
@@ -555,3 +562,51 @@ def test_a_cue_leaves_the_robot_time_to_help(tmp_path):
     opened = next(a.t_start for a in day.truth.actions if a.kind == "open")
     assert fetched - opened < ROBOT_LEAD_S  # the later cue was there, and too late
     assert fetched - prov.t_start_s >= ROBOT_LEAD_S, (prov, fetched)
+
+
+def test_a_rule_moves_when_a_new_phase_comes_before_the_help(tmp_path):
+    """The thermos was asked for on sitting down; one day a phone call comes between sitting
+    down and the person fetching it: the rule moves into the call's phase, on today's cue."""
+    from pam.eval.runner import replay_day
+    from pam.predictor.embedded import EmbeddedPredictor
+
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING.replace("days: [day1]", "days: [day1, call_first]"))
+    knitting = load_routine(path)
+    for d in (1, 2):
+        generate_day(knitting, d, 5, tmp_path)
+    day1, day2 = (load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in (1, 2))
+    reflector = EmbeddedReflector("fsm", knitting.catalog)
+    memory = reflector.reflect(day1.observation(), None).memory
+    action = "Pick up the thermos and place it next to the person."
+
+    def bring_rules(m):
+        return [(ph, r) for ph, r in m.iter_rules() if r.action == action]
+
+    [(before, _)] = bring_rules(memory)
+    run = replay_day(EmbeddedPredictor(knitting.catalog, memory), day2)
+    bring = knitting.catalog.index_of(action)
+    assert bring in run.pred  # asked for in time, on the old cue
+    seen = day2.observation(robot=run.dispatches(day2), replayed=True)
+    moved = bring_rules(reflector.reflect(seen, memory).memory)
+    call = next(a.t_start for a in day2.truth.actions if a.objects == ("phone",))
+    assert [ph for ph, _ in moved] != [before], (before, moved)
+    assert all(p.t_start_s >= call - 3.0 for _, r in moved for p in r.meta.provenance), moved
+
+
+def test_a_posture_the_tracker_did_not_see_change_is_no_cue(tmp_path):
+    """A 'stands up' reported while the tracker sees the person seated is a misreport: never
+    a cue; the real sitting down is one."""
+    from pam.reflector.embedded import _Day
+
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING)
+    knitting = load_routine(path)
+    generate_day(knitting, 1, 5, tmp_path)
+    obs = load_day(tmp_path / "day_01", check_frames=False).observation()
+    sat = next(e for e in obs.events if e.kind == "sit_down")
+    bogus = SceneEvent(t=sat.t + 30.0, caption="Person stands up", kind="stand_up", actor="person")
+    obs = replace(obs, events=tuple(sorted((*obs.events, bogus), key=lambda e: e.t)))
+    work = _Day(EmbeddedReflector("fsm", knitting.catalog), obs)
+    assert work._posture_unseen(bogus)
+    assert not work._posture_unseen(sat)

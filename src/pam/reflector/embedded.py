@@ -26,9 +26,10 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    still had use for the object, else the latest (``_Day.preferred``). Never a robot event,
    never an event of taking, fetching, putting back or throwing away (the robot may
    pre-empt those; read from the event's structured kind, else from its words, and from
-   the tracker: a transport that ends as the event is reported), and not one in which the person is busy
-   with the rule's own object (same-object triggers are forbidden; letting go of it, as
-   after using it, is allowed for putting it away). The rule goes into the phase in which
+   the tracker: a transport that ends as the event is reported), never a sitting down or
+   standing up whose change of posture the tracker did not see (a misreport), and not one
+   in which the person is busy with the rule's own object (same-object triggers are
+   forbidden; letting go of it, as after using it, is allowed for putting it away). The rule goes into the phase in which
    its cue occurred. Its provenance spans from the cue to the moment help stopped being
    useful (the person acted; for a leftover, the person left), which bounds how long the
    predictor keeps the task due after its cue.
@@ -37,7 +38,10 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    stay), or duplicated into the phase where today's cue happened; a rule whose task the
    robot carried out and the person undid is removed; feedback that asks the robot not to
    handle an object removes the rules that do (``_apply_feedback``); nothing is removed
-   because it did not occur.
+   because it did not occur. In the FSM memory, a rule that was asked for in time but
+   whose task the person did only after going through another phase (the routine
+   changed: a pill now comes between sitting down and the cereal) moves from the phase it
+   fired in to today's cue in the new phase (``_Day._recue``).
 5. **Feedback**: the text is cut into sentences (at . ! ? ; and line breaks). A sentence
    that asks the robot to stop doing something (``_STOP``: don't, do not, never, stop, no
    longer, no need, not, or leave ... alone) and names the object of a catalogue task (by
@@ -287,6 +291,13 @@ class _Day:
             return during(self._fetches) if self.day.states else True
         return not groups and during(self._transports)
 
+    def _posture_unseen(self, e: SceneEvent) -> bool:
+        """Whether ``e`` says the person sat down or stood up and the tracker, which follows
+        the posture, saw no such change around it (a misreported event)."""
+        if not self.day.states or not self.profile(e).groups & {"sit", "stand"}:
+            return False
+        return not any(x.startswith("posture>") for x in self.timeline.signature(e.t))
+
     def _busy_with(self, name: str, e: SceneEvent) -> bool:
         """Whether the person is busy with ``name`` as ``e`` is reported (holding it, and not
         letting go of it just then: releasing an object is not being in motion with it)."""
@@ -307,7 +318,7 @@ class _Day:
             hi = opp.t + (REPORT_SLACK_S if about else 1.0) if opp.leftover else opp.t
             if not opp.lower <= e.t < hi + 1e-9:
                 continue
-            if self._preemptable(e):
+            if self._preemptable(e) or self._posture_unseen(e):
                 continue
             if about and (bringing or self._busy_with(opp.obj, e)):
                 continue
@@ -436,6 +447,8 @@ class _Day:
                 self.notes.append(f"add {tid} on '{cue.caption}' in {ph}")
                 continue
             if self._fired_in_time(opp):
+                if self.kind == "fsm":
+                    self._recue(rules, existing, cands, phases, action, opp)
                 continue
             self._broaden(rules, existing, cands, phases, action, opp)
         self._remove_undone(phases, rules)
@@ -470,11 +483,35 @@ class _Day:
                 return True
         return False
 
-    def _fired_in_time(self, opp: Opportunity) -> bool:
-        return any(
-            k == opp.task and opp.lower <= t < opp.t + (1 if opp.leftover else 0)
-            for t, k in self.day.dispatches
+    def _fired_at(self, opp: Opportunity) -> float | None:
+        """When the robot was first asked for ``opp``'s task in time, if it was."""
+        end = opp.t + (1 if opp.leftover else 0)
+        return min(
+            (t for t, k in self.day.dispatches if k == opp.task and opp.lower <= t < end),
+            default=None,
         )
+
+    def _fired_in_time(self, opp: Opportunity) -> bool:
+        return self._fired_at(opp) is not None
+
+    def _recue(self, rules, existing, cands, phases, action, opp) -> None:
+        """A rule fired, but the person went through another phase before they acted: the
+        routine changed (a pill now comes between sitting down and the cereal). The rule
+        moves from the phase it fired in to today's cue in that new phase."""
+        fired = self._fired_at(opp)
+        cue = cands[0]
+        if fired is None:
+            return
+        ph = phase_at(phases, cue.t)
+        if cue.t <= fired or ph == phase_at(phases, fired) or any(p == ph for p, _ in existing):
+            return
+        was = phase_at(phases, fired)
+        kept = [r for r in rules.get(was, []) if self.catalog.index_of(r.action) != opp.task]
+        if len(kept) == len(rules.get(was, [])):
+            return  # what fired was not this phase's rule: leave it
+        rules[was] = kept
+        rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
+        self.notes.append(f"move {self.catalog[opp.task].id} from {was} to {ph} on '{cue.caption}'")
 
     def _broaden(self, rules, existing, cands, phases, action, opp) -> None:
         tid = self.catalog[opp.task].id
