@@ -353,3 +353,18 @@ def test_the_object_a_phase_is_about_goes_on_with_it_whatever_entered_it():
 
     live(p, [_on("notebook", 10, "Person opens the notebook"), _on("pencil case", 10, "Person handles the pencil case")], 12)  # fmt: skip
     assert p.state == "with_pencil_case_after_crackers"
+
+
+def test_on_one_cue_the_task_needed_soonest_leads():
+    """Two rules on the same cue: the one whose evidence says the person acted sooner after
+    it comes first, whatever the memory's order (the earliest deadline)."""
+    from pam.memory import ListMemory
+
+    lst = ListMemory(
+        rules=(
+            _rule_seen_for("Person finishes pouring cereal", T2, 20.0),
+            _rule_seen_for("Person finishes pouring cereal", T3, 6.0),
+        )
+    )
+    out = tick(EmbeddedPredictor(CAT, lst), 10, [ev(9, "Person is done pouring the cereal")])
+    assert out.task_index == T3 and out.alternatives == (T2,)

@@ -37,7 +37,8 @@ see it in its frames, while all of these hold (``_Due``):
 
 A released task is not held again on a cue older than its release. Candidates are ranked
 by the time of their cue, the most recent first (the freshest need, as the paper's labels
-rank overlapping windows), then by score.
+rank overlapping windows), then, on one cue, the task whose evidence says the person did it
+soonest after it (the earliest deadline), then by score.
 Hard safety rules are not applied here: ``SafetyFilter`` applies them to every backend.
 """
 
@@ -355,7 +356,8 @@ class EmbeddedPredictor:
             near = self._nearness(state, cue_t)
             if near is None or m.score < near[1]:
                 continue
-            key = (cue_t, -near[0], m.score)
+            # On one cue, the task the person did soonest after it comes first.
+            key = (cue_t, -near[0], -self._spans.get(pos, 0.0), m.score)
             if index not in found or key > found[index][0]:
                 why = f"{near[2]}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
                 found[index] = (key, why)
@@ -363,7 +365,7 @@ class EmbeddedPredictor:
         self._withdrawn(recent, matches, window)
         rank = {k: v[0] for k, v in found.items()}
         for k, due in self._due.items():
-            rank.setdefault(k, (due.cue_t, -2, -math.inf))
+            rank.setdefault(k, (due.cue_t, -2, -math.inf, -math.inf))
         if not rank:
             where = f" in phase {self._state}" if self._state else ""
             return Prediction.no_act(observation=observation, reasoning=f"no rule fires{where}")
