@@ -22,6 +22,7 @@ def profile(text: str):
         ("Person starts typing", "Person stops typing", "polarity"),
         ("Person sits down at the desk", "Person gets up from the chair", "polarity"),
         ("Person sits down at the desk", "Person walks away from the desk", "polarity"),
+        ("Person sits down at the desk", "Person walks up to the desk", "polarity"),
         ("Person picks up a spoon", "Person puts down the spoon", "polarity"),
         ("Person places the used wet wipe on the desk", "Person discards the wet wipe", "polarity"),
         (
@@ -45,6 +46,7 @@ def test_conflicts(cue, caption, why):
     ("cue", "caption"),
     [
         ("Person sits down at the desk", "Person takes a seat at the desk"),
+        ("Person sits down at the desk", "Person comes over and sits down"),
         ("Person finishes pouring cereal", "Person stops pouring and puts the cereal down"),
         (
             "Person places the cereal bag on the desk",

@@ -49,12 +49,13 @@ LEXICON: dict[str, str] = {
 }
 _GROUPS: dict[str, re.Pattern[str]] = {k: re.compile(v) for k, v in LEXICON.items()}
 
-# Classes that can describe one and the same event: coming (arriving, sitting down), going
-# (standing up, leaving), letting go (finishing an activity, setting a thing down). Two
-# descriptions whose classes fall in no common family describe different events.
+# Classes that can describe one and the same event: going (standing up, leaving), letting
+# go (finishing an activity, setting a thing down). Two descriptions whose classes fall in
+# no common family describe different events: arriving at the desk is not sitting down at
+# it (the person may stand a while first; "walks up to the desk" matched a cue of sitting).
 FAMILY: dict[str, str] = {
-    "arrive": "come",
-    "sit": "come",
+    "arrive": "arrive",
+    "sit": "sit",
     "stand": "go",
     "leave": "go",
     "stop": "release",
