@@ -479,16 +479,25 @@ days: [day1]
 """
 
 
+def knitting_days(tmp_path, seed, days=("day1",)):
+    """The knitting routine's days, generated with ``seed``: (the routine, its loaded days)."""
+    path = tmp_path / "knitting_test.yaml"
+    path.write_text(KNITTING.replace("days: [day1]", f"days: [{', '.join(days)}]"))
+    knitting = load_routine(path)
+    for d in range(1, len(days) + 1):
+        generate_day(knitting, d, seed, tmp_path)
+    loaded = [
+        load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in range(1, len(days) + 1)
+    ]
+    return knitting, loaded
+
+
 @pytest.mark.parametrize("kind", ["fsm", "list"])
 def test_throwing_out_is_cued_as_soon_as_the_object_is_done_with(tmp_path, kind):
     """The rule that throws the thermos out fires on the person putting it down after the
     drink that emptied it: the earliest cue about it once they were done with it, with the
     change of state that tells it from the same words after the first drink."""
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING)
-    knitting = load_routine(path)
-    generate_day(knitting, 1, 5, tmp_path)
-    day = load_day(tmp_path / "day_01", check_frames=False)
+    knitting, (day,) = knitting_days(tmp_path, 5)
     memory = EmbeddedReflector(kind, knitting.catalog).reflect(day.observation(), None).memory
     acts = day.truth.actions
     last_sip = max(a.t_end for a in acts if a.kind == "drink")
@@ -506,12 +515,7 @@ def test_the_next_day_the_first_drink_does_not_throw_the_thermos_out(tmp_path):
     from pam.predictor.embedded import EmbeddedPredictor
     from pam.predictor.replay import replay
 
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING.replace("days: [day1]", "days: [day1, day1]"))
-    knitting = load_routine(path)
-    for d in (1, 2):
-        generate_day(knitting, d, 11, tmp_path)
-    day1, day2 = (load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in (1, 2))
+    knitting, (day1, day2) = knitting_days(tmp_path, 11, ("day1", "day1"))
     memory = EmbeddedReflector("fsm", knitting.catalog).reflect(day1.observation(), None).memory
     decisions = replay(EmbeddedPredictor(knitting.catalog, memory), day2)
     acts = day2.truth.actions
@@ -550,11 +554,7 @@ def test_a_cue_leaves_the_robot_time_to_help(tmp_path):
     late for the robot to bring it first, so the rule is cued on sitting down, before it."""
     from pam.reflector.embedded import ROBOT_LEAD_S
 
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING)
-    knitting = load_routine(path)
-    generate_day(knitting, 1, 5, tmp_path)
-    day = load_day(tmp_path / "day_01", check_frames=False)
+    knitting, (day,) = knitting_days(tmp_path, 5)
     memory = EmbeddedReflector("fsm", knitting.catalog).reflect(day.observation(), None).memory
     (rule,) = [r for _, r in memory.iter_rules() if r.action.endswith("next to the person.")]
     (prov,) = rule.meta.provenance
@@ -570,12 +570,7 @@ def test_a_rule_moves_when_a_new_phase_comes_before_the_help(tmp_path):
     from pam.eval.runner import replay_day
     from pam.predictor.embedded import EmbeddedPredictor
 
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING.replace("days: [day1]", "days: [day1, call_first]"))
-    knitting = load_routine(path)
-    for d in (1, 2):
-        generate_day(knitting, d, 5, tmp_path)
-    day1, day2 = (load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in (1, 2))
+    knitting, (day1, day2) = knitting_days(tmp_path, 5, ("day1", "call_first"))
     reflector = EmbeddedReflector("fsm", knitting.catalog)
     memory = reflector.reflect(day1.observation(), None).memory
     action = "Pick up the thermos and place it next to the person."
@@ -599,11 +594,8 @@ def test_a_posture_the_tracker_did_not_see_change_is_no_cue(tmp_path):
     a cue; the real sitting down is one."""
     from pam.reflector.embedded import _Day
 
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING)
-    knitting = load_routine(path)
-    generate_day(knitting, 1, 5, tmp_path)
-    obs = load_day(tmp_path / "day_01", check_frames=False).observation()
+    knitting, (day,) = knitting_days(tmp_path, 5)
+    obs = day.observation()
     sat = next(e for e in obs.events if e.kind == "sit_down")
     bogus = SceneEvent(t=sat.t + 30.0, caption="Person stands up", kind="stand_up", actor="person")
     obs = replace(obs, events=tuple(sorted((*obs.events, bogus), key=lambda e: e.t)))

@@ -32,8 +32,8 @@ see it in its frames, while all of these hold (``_Due``):
   doing it); a person seated when the cue fired is still seated;
 - no later event has the person taking, putting back or throwing away that object;
 - its cue, while still in the window, still matches the rule once the tracker has settled
-  what changed around it (the same words after the drink that opened the can, not the one
-  that emptied it, are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
+  what changed around it (the same words about an object that turned into another state
+  than the cue's are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
 A released task is not held again on a cue older than its release. Candidates are ranked
 by the time of their cue, the most recent first (the freshest need, as the paper's labels
@@ -91,7 +91,7 @@ class _Due:
     until: float
     place: str | None  # where the tracker saw the task's object when the cue fired
     seated: bool  # whether the tracker saw the person seated then
-    rule: int = -1  # the position of the rule that fired (-1: unknown)
+    rule: int  # the position of the rule that fired
 
 
 def generic_memory(catalog: TaskCatalog) -> ListMemory:
@@ -403,19 +403,18 @@ class EmbeddedPredictor:
 
     def _withdrawn(self, recent: list[SceneEvent], matches, window: Observation) -> None:
         """Release a held task whose cue, still in the window, no longer matches its rule: what
-        the tracker has seen settle since says it was something else (the can the cue was
-        about turned out opened, not emptied)."""
+        the tracker has seen settle since says it was something else (the object turned into
+        another state than the one the cue recorded)."""
         for k, due in list(self._due.items()):
-            if due.rule < 0 or not any(abs(e.t - due.cue_t) < 1e-6 for e in recent):
+            if not any(abs(e.t - due.cue_t) < 1e-6 for e in recent):
                 continue
             if matches[due.rule].score < self.config.threshold:
                 del self._due[k]
                 self._released[k] = window.t
 
-    def _hold(
-        self, index: int, cue_t: float, span: float, window: Observation, rule: int = -1
-    ) -> None:
-        """Keep task ``index`` due after its cue at ``cue_t`` (for ``span`` s at most)."""
+    def _hold(self, index: int, cue_t: float, span: float, window: Observation, rule: int) -> None:
+        """Keep task ``index``, asked for by rule ``rule``, due after its cue at ``cue_t`` (for
+        ``span`` s at most)."""
         if span <= 0 or cue_t < self._released.get(index, -math.inf):
             return
         old = self._due.get(index)

@@ -58,8 +58,8 @@ def with_signature(score: float, cue: frozenset[str], event: frozenset[str]) -> 
     """``score`` raised when the cue's and the event's signatures say the same happened;
     ``VETOED`` when both say what the person had in hand and it was not the same thing
     (the same words about another object: 'pouring' the one jug, then the other), or both
-    saw one object turn into a state and not the same one (the same words after the first
-    sip, which opened the can, and after the last, which emptied it)."""
+    saw one object turn into a state and not the same one (the same words when a container
+    was opened and when it was emptied)."""
     if score <= VETOED or not cue or not event:
         return score
     held_cue, held_event = _held(cue), _held(event)

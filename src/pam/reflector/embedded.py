@@ -20,17 +20,18 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
 3. **Cues**: for each opportunity, a perceived event before the person acted that
    the person produces whether or not the robot helps, at least ``ROBOT_LEAD_S`` before
    they acted where one is (a later cue leaves the robot no time). To bring something, the
-   latest such event; to put something away or throw it out, the earliest one about the object itself
-   after the person was last done with it (let go of it, on the desk), if nothing like it
-   was seen earlier in the same phase (that day, for the list memory) while the person
-   still had use for the object, else the latest (``_Day.preferred``). Never a robot event,
+   latest such event; to put something away or throw it out, the earliest one about the
+   object itself after the person was last done with it (let go of it, on the desk), if
+   nothing like it was seen earlier in the same phase (that day, for the list memory)
+   while the person still had use for the object, else the latest (``_Day.preferred``).
+   Never a robot event,
    never an event of taking, fetching, putting back or throwing away (the robot may
    pre-empt those; read from the event's structured kind, else from its words, and from
    the tracker: a transport that ends as the event is reported), never a sitting down or
    standing up whose change of posture the tracker did not see (a misreport), and not one
    in which the person is busy with the rule's own object (same-object triggers are
-   forbidden; letting go of it, as after using it, is allowed for putting it away). The rule goes into the phase in which
-   its cue occurred. Its provenance spans from the cue to the moment help stopped being
+   forbidden; letting go of it, as after using it, is allowed for putting it away). The
+   rule goes into the phase in which its cue occurred. Its provenance spans from the cue to the moment help stopped being
    useful (the person acted; for a leftover, the person left), which bounds how long the
    predictor keeps the task due after its cue.
 4. **Updates**: a rule whose action the person still did themselves, with no dispatch of
@@ -40,8 +41,8 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    handle an object removes the rules that do (``_apply_feedback``); nothing is removed
    because it did not occur. In the FSM memory, a rule that was asked for in time but
    whose task the person did only after going through another phase (the routine
-   changed: a pill now comes between sitting down and the cereal) moves from the phase it
-   fired in to today's cue in the new phase (``_Day._recue``).
+   changed: a new activity now comes between the cue and the person's own move) moves
+   from the phase it fired in to today's cue in the new phase (``_Day._recue``).
 5. **Feedback**: the text is cut into sentences (at . ! ? ; and line breaks). A sentence
    that asks the robot to stop doing something (``_STOP``: don't, do not, never, stop, no
    longer, no need, not, or leave ... alone) and names the object of a catalogue task (by
@@ -137,7 +138,7 @@ def context_id(name: str, before: str, first_before: str) -> str:
     'arriving'): 'with_<name>' where it follows what its first occurrence followed, else
     'with_<name>_after_<before>'."""
     pid = phase_id(name)
-    if phase_id(before) == phase_id(first_before):
+    if before == first_before:
         return pid
     return f"{pid}_after_{phase_id(before).removeprefix('with_')}"
 
@@ -496,16 +497,15 @@ class _Day:
 
     def _recue(self, rules, existing, cands, phases, action, opp) -> None:
         """A rule fired, but the person went through another phase before they acted: the
-        routine changed (a pill now comes between sitting down and the cereal). The rule
-        moves from the phase it fired in to today's cue in that new phase."""
+        routine changed (a new activity now comes between the cue and the person's move).
+        The rule moves from the phase it fired in to today's cue in that new phase."""
         fired = self._fired_at(opp)
         cue = cands[0]
-        if fired is None:
+        if fired is None or cue.t <= fired:
             return
-        ph = phase_at(phases, cue.t)
-        if cue.t <= fired or ph == phase_at(phases, fired) or any(p == ph for p, _ in existing):
+        ph, was = phase_at(phases, cue.t), phase_at(phases, fired)
+        if ph == was or any(p == ph for p, _ in existing):
             return
-        was = phase_at(phases, fired)
         kept = [r for r in rules.get(was, []) if self.catalog.index_of(r.action) != opp.task]
         if len(kept) == len(rules.get(was, [])):
             return  # what fired was not this phase's rule: leave it
