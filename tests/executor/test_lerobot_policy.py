@@ -74,7 +74,7 @@ def test_a_tiny_act_runs_in_the_executor_with_finite_bounded_targets(tiny_checkp
     assert policy.n_action_steps == 10 and policy.views == ("left_back", "right_back", "wrist")
     actions = []
     scene.loop.on_step = lambda obs, act: actions.append((obs, act))
-    config = ExecutorConfig(max_task_time=1.0)  # 20 ticks: a few chunks, success not expected
+    config = ExecutorConfig(max_task_time=1.0, withdraw=False)  # 20 ticks, success not expected
     with Executor(
         builtin_catalog("scenario_a"), scene.world, scene.loop, policy.for_task, config
     ) as ex:

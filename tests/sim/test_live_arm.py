@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from pam.robot.description import Q_HOME
+from pam.robot.skill import WithdrawSkill
 from pam.sim.arm_scene import build_arm_desk, grasp_site
 from pam.sim.desk import DeskSim
 from pam.sim.live_arm import LiveArm
@@ -85,8 +87,8 @@ def test_the_grasp_site_model_is_the_built_site(routine_a: Routine) -> None:
 
 
 def test_a_grasp_held_still_for_30_s_does_not_creep(day) -> None:
-    """The no-slip pass runs only while the fingers grip: a grasp the arm holds in the air
-    (as after the watchdog's hold) must stay where the fingers closed on it."""
+    """A grasp the arm holds in the air (as after the watchdog's hold) stays where the
+    fingers closed on it: at MuJoCo's default impratio the cereal slid 3.7 cm in 2 s."""
     sim, arm = day
     _play(sim, arm, 9.5)
     skill = arm.skill("cereal", "next to the person")
@@ -101,3 +103,57 @@ def test_a_grasp_held_still_for_30_s_does_not_creep(day) -> None:
     assert sim.hand.holding == "cereal"
     offset = arm.desk.body_position("cereal") - tcp.xpos
     assert np.linalg.norm(offset - offset0) < 0.01
+
+
+def _until(sim: DeskSim, done, limit: float) -> None:
+    t0 = sim.time
+    while not done() and sim.time < t0 + limit and not sim.done:
+        sim.step()
+
+
+@pytest.mark.slow
+def test_after_an_interrupted_task_the_withdraw_lets_the_next_one_reach_its_object(
+    routine_a: Routine,
+) -> None:
+    """As on a live day 5: the wet wipe's task fires before the person uses the wipe, the
+    person takes it mid-approach and the arm stops there. Planned from that posture, the
+    next task's descent to the wipe was blocked by link 5 on the laptop; from the home
+    posture (WithdrawSkill) it succeeds."""
+    sim = DeskSim(routine_a, seed=0, day=5)
+    sim.step()
+    arm = LiveArm(sim)
+    _until(sim, lambda: sim.person.current and sim.person.current.step.id == "type_more", 400)
+    _until(sim, lambda: sim.time >= sim.person.current.end_tick / 10 - 4.0, 100)
+    first = arm.skill("wet_wipe", "in the trash can")
+    arm.after_period = lambda: arm.act(first)
+    _until(sim, lambda: sim.world.is_touched("wet_wipe"), 20)
+    arm.controller.hold()  # the executor holds: the person took it
+    q_stopped = arm.controller.state().q
+    assert abs(q_stopped[2]) > 0.8  # the elbow twisted (joint 3) on the way
+    withdraw = WithdrawSkill()
+    arm.after_period = lambda: arm.act(withdraw) if withdraw.outcome is None else None
+    _until(sim, lambda: withdraw.outcome is not None, 10)
+    assert withdraw.outcome is not None and withdraw.outcome.success
+    assert np.abs(arm.controller.state().q - Q_HOME).max() < 0.1
+    arm.after_period = None
+    left = ("desk", "near_person")
+    _until(sim, lambda: sim.world.objects["wet_wipe"].state == "used"
+           and sim.world.place_of("wet_wipe") in left, 60)  # fmt: skip
+    retry = arm.skill("wet_wipe", "in the trash can")
+    arm.after_period = lambda: arm.act(retry) if retry.outcome is None else None
+    _until(sim, lambda: retry.outcome is not None, 40)
+    assert retry.outcome is not None and retry.outcome.success, retry.outcome
+    assert sim.world.place_of("wet_wipe") == "trash"
+
+
+def test_the_day_ends_after_the_arm_is_done_not_while_it_is_commanded(day) -> None:
+    sim, arm = day
+    _until(sim, lambda: sim.person.current and sim.person.current.step.id == "leave", 400)
+    arm.after_period = arm.mark_active  # as robot_sim does for each ArmCommand
+    _until(sim, lambda: sim.person.done, 10.0)
+    _until(sim, lambda: False, 5.0)
+    assert sim.person.done and not sim.done  # a task still streaming targets: the day waits
+    arm.after_period = None
+    t_quiet = sim.time
+    _until(sim, lambda: False, 5.0)
+    assert sim.done and sim.time < t_quiet + 2.0

@@ -154,3 +154,27 @@ def test_grasp_is_refused_when_the_person_picks_the_object_up_meanwhile(routine_
     refused = [a for a in sim.actions if a.actor == "robot" and a.result == "refused"]
     assert len(refused) == 1 and "holding the milk" in refused[0].reason
     assert sim.world.place_of("milk") == "storage"
+
+
+def test_the_person_waits_while_the_robots_moving_gripper_is_at_what_they_want(
+    routine_a: Routine,
+) -> None:
+    """A gripper hovering over the cereal in storage (moving a few mm each tick, as while
+    it descends or closes) holds the fetch back; once it goes still the person fetches."""
+    sim = DeskSim(routine_a, "day1", 1)
+    hover_until = None
+    while not sim.done:
+        step = sim.person.queue[0][0].step if sim.person.queue else None
+        current = sim.person.current
+        if hover_until is None and step is not None and step.id == "fetch_cereal" and current:
+            hover_until = current.end_tick / sim.world.tick_hz + 3.0  # 3 s into the fetch's time
+        if hover_until is not None and sim.time < hover_until:
+            x, y, z = sim.world.position("cereal")
+            sim.world.gripper = (x, y, z + 0.08 + 0.01 * (sim.world.tick % 2))
+        sim.step()
+    wait = [a for a in sim.actions if a.kind == "wait" and "cereal" in a.objects]
+    assert len(wait) == 1 and "gripper is at the cereal" in wait[0].reaction
+    fetch = _person(sim, "fetch_from_storage", "cereal")[0]
+    # It waited out the hover and then the gripper's stillness, and no longer.
+    assert hover_until - 0.2 <= wait[0].t_end <= hover_until + 1.5 + 0.2
+    assert fetch.t_start >= wait[0].t_end - 1e-6

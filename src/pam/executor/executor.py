@@ -25,12 +25,13 @@ from pam.executor.watch import StatusStream, Subscription
 from pam.executor.world import DESTINATION_PLACE, World, resolve_object
 from pam.memory.catalog import TaskCatalog
 from pam.robot.policy import Outcome, Policy
-from pam.robot.skill import PickPlaceTask
+from pam.robot.skill import PickPlaceTask, WithdrawSkill
 
 log = logging.getLogger(__name__)
 __all__ = ["Executor", "ExecutorConfig", "PolicyFactory", "TaskExecutor", "skill_factory"]
 
 SETTLE_TICKS = 10  # 0.5 s at 20 Hz
+WITHDRAW_S = 8.0  # s of runtime clock the withdraw may take (about 3 s from anywhere)
 # Rough share of the skill's time spent before each phase ends, for ``progress``.
 _SKILL_PROGRESS = {
     "approach": 0.05, "descend": 0.15, "close": 0.3, "lift": 0.4,
@@ -52,6 +53,10 @@ class ExecutorConfig:
     # it there) carries it on from the grasp (``PickPlaceTask.held``: the skill plans it);
     # off, such a task is refused as "object unavailable" (a policy that cannot resume).
     resume_held: bool = False
+    # After a task that failed or was cancelled with nothing in the gripper, the arm goes
+    # back to its home pose (:class:`pam.robot.skill.WithdrawSkill`) before the next task:
+    # out of the person's way, and the next task planned from the home posture.
+    withdraw: bool = True
 
     def __post_init__(self) -> None:
         if self.max_task_time <= 0:
@@ -263,7 +268,29 @@ class Executor:
                     )
                 )
                 self._current = None
+            if final[0] in (Phase.FAILED, Phase.CANCELLED) and self.config.withdraw:
+                self._withdraw(job.status.task_id)
             job.done.set()
+
+    def _withdraw(self, task_id: str) -> None:
+        """Back to the home pose after an unfinished task, if the gripper holds nothing."""
+        names = self.world.object_names()
+        if any(self.world.place_of(n) == "gripper" for n in names):
+            return
+        policy = WithdrawSkill()
+        try:
+            self.runtime.start(policy)
+            t0, outcome = self.runtime.time, None
+            while outcome is None and self.runtime.time - t0 < WITHDRAW_S:
+                outcome = self.runtime.tick(policy, "")
+            if outcome is None:
+                self.runtime.hold()
+        except Exception:  # the arm stays where it is; the next task plans from there
+            log.exception("executor: the withdraw after task %s crashed", task_id)
+            return
+        if outcome is None or not outcome.success:
+            why = outcome.reason if outcome is not None else f"not home after {WITHDRAW_S:g} s"
+            log.warning("executor: withdraw after task %s: %s", task_id, why)
 
     def _run(self, job: _Job) -> tuple[Phase, str]:
         if job.cancel.is_set():

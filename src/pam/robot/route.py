@@ -49,6 +49,11 @@ class BaseFrame:
         rotation = np.asarray(tcp_rotation) @ local.rotation.T
         return cls(np.asarray(tcp_position) - rotation @ local.translation, rotation)
 
+    def tcp_at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The TCP's world position (m) and rotation with the arm at joints ``q`` (rad)."""
+        local = _kinematics().tcp_pose(np.asarray(q, dtype=float))
+        return self.position + self.rotation @ local.translation, self.rotation @ local.rotation
+
     def local(self, point: np.ndarray) -> np.ndarray:
         """``point`` (world) in the base frame."""
         return self.rotation.T @ (np.asarray(point, dtype=float) - self.position)

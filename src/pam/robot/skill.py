@@ -363,5 +363,40 @@ class PickPlaceSkill:
         return self._last
 
 
+@dataclass
+class WithdrawSkill(PickPlaceSkill):
+    """Back to the home pose with the gripper open: what the arm does after a task it gave
+    up (the person took the object, a cancel, a failed grasp) while it holds nothing.
+
+    A task left unfinished can leave the arm anywhere and, the FR3 being redundant, in an
+    unusual elbow posture; the next task planned from there can reach its object with the
+    forearm in the way (measured: a descent blocked by link 5 on the laptop, and joint-2
+    torque reflexes after each recovery). From the home pose the OSC's nullspace returns
+    the elbow to the home posture. The hand rises to the home height first, then goes
+    round the base's front (:func:`pam.robot.route.via_points`); phases are "rise" and
+    "home". ``task`` is unused (the withdraw serves no object)."""
+
+    task: PickPlaceTask | None = None  # type: ignore[assignment]
+
+    def _plan(self, obs: Observation, tcp: Pose) -> str | None:
+        base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
+        home = Pose.from_matrix(*base.tcp_at(desc.Q_HOME))
+        opened = desc.GRIPPER_MAX_WIDTH
+        start, rise = tcp, []
+        if tcp.position[2] < home.position[2] - 0.01:
+            start = Pose(np.array([*tcp.position[:2], home.position[2]]), tcp.quat)
+            rise = [self._move("rise", tcp, start, opened)]
+            rise[0].settle = False
+        self._segments = [*rise, *self._route("home", start, home, opened, base)]
+        self._segments[0].t0 = obs["time"]
+        return None
+
+    def _check_grasp(self, obs: Observation, tcp: Pose) -> str | None:
+        return None
+
+    def _finish_placed(self, obs: Observation, t: float) -> Action:
+        return self._finish(True, "", t)
+
+
 def _rotvec(a: Pose, b: Pose) -> np.ndarray:
     return pin.log3(a.rotation.T @ b.rotation)

@@ -60,6 +60,11 @@ __all__ = [  # the places, re-exported for the trials and their tests
 TIMESTEP = 0.002  # s: 500 Hz physics, 25 steps per 20 Hz control tick
 OBJECT_DENSITY = 400.0  # kg/m^3: a cereal box of 0.5 kg, a milk carton of 0.35 kg
 PERSON_CONTYPE, PERSON_CONAFFINITY = 4, 2  # collides with the arm's geoms, nothing else
+# Friction constraints 10x harder than the normal ones (MuJoCo's remedy for slip under
+# elliptic cones). At 1, a friction grasp crept: held still in the air, the cereal slid
+# 3.7 cm in 2 s. MuJoCo's no-slip pass stopped that creep, but it also spun the 14 g wipe
+# out of the fingers during a lift. At 10 both hold (0.5 cm in 30 s) with no extra pass.
+IMPRATIO = 10.0
 
 
 BOWL_WALL = 0.01  # m thick: the fingers close across it
@@ -310,6 +315,7 @@ def build_arm_desk(
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = IMPRATIO
     for geom in spec.geoms:
         if geom.name.startswith("person_"):
             geom.contype, geom.conaffinity = PERSON_CONTYPE, PERSON_CONAFFINITY

@@ -59,11 +59,9 @@ ACTIVE_AFTER_S = 0.5  # s of physics after a new target or an object set down
 PARK_GAP = 0.3  # m between parked objects (out of the scene, no contacts)
 NEAR_TCP = 0.25  # m: only objects this close to the TCP can be in the gripper
 RESTING = ("storage", "trash", "desk", "near_person")
-# MuJoCo's soft contacts let a friction grasp creep: held still (the watchdog's hold after
-# the executor died), the cereal slid 4 cm in 20 s and fell after ~25 s. One no-slip
-# iteration holds it (6 mm of settling, then still for 60 s) for ~30% more CPU per step, so
-# it runs only while the fingers grip something (ArmController.gripping).
-NOSLIP_ITERATIONS = 1
+# s the day's end waits, after the person left, for an arm still at work (holding an
+# object or being commanded): a task begun just before the end can finish.
+END_WAIT_S = 30.0
 
 
 @dataclass
@@ -86,8 +84,6 @@ class LiveArm:
     period of physics (set the next target, publish the state).
     """
 
-    busy = False  # DeskSim's end of day does not wait for it
-
     def __init__(self, sim: DeskSim, after_period: Callable[[], None] | None = None) -> None:
         self.sim = sim
         self.after_period = after_period
@@ -95,7 +91,6 @@ class LiveArm:
         self.desk: ArmDesk = build_arm_desk(w, crumple_wipes=True)
         d = self.desk
         self.model, self.data = d.model, d.data
-        d.model.opt.noslip_iterations = NOSLIP_ITERATIONS
         # Every object is tracked, also those outside the scene now (they may arrive).
         d.present = tuple(w.objects)
         self.view = DeskArmWorld(d, w)
@@ -122,6 +117,7 @@ class LiveArm:
         self._released_at: float | None = None
         self._release_ticks = 0  # DeskSim ticks the held object has been out of the fingers
         self._active_until = 0.0
+        self._person_done_at: float | None = None
         for n, r in w.objects.items():
             self._set_kinematic(n, r.place in ("hand", "gone"))
             if r.place == "gone":
@@ -133,6 +129,18 @@ class LiveArm:
         sim.arm = self
 
     # --- DeskSim's arm slot ----------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        """Whether DeskSim's end of day waits: the arm holds an object or was commanded in
+        the last :data:`ACTIVE_AFTER_S`, for up to :data:`END_WAIT_S` after the person is done."""
+        if not self.sim.person.done:
+            self._person_done_at = None
+            return False
+        if self._person_done_at is None:
+            self._person_done_at = self.time
+        at_work = self.sim.hand.holding is not None or self.time < self._active_until
+        return at_work and self.time - self._person_done_at < END_WAIT_S
+
     def update(self) -> None:
         """One DeskSim tick of the arm (DeskSim calls it after the person's update)."""
         self.tick(1.0 / self.sim.world.tick_hz, self.after_period)
@@ -164,8 +172,6 @@ class LiveArm:
                 stale = True
             else:
                 self.stats.periods_run += 1
-                grip = self.controller.gripping
-                self.model.opt.noslip_iterations = NOSLIP_ITERATIONS if grip else 0
                 self.physics(self.substeps)
                 stale = False
             if after_period is not None:

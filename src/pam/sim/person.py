@@ -5,7 +5,8 @@ Closed loop, at each step boundary the person looks at the world:
 * a step the robot already did is skipped (fetching what is already on the desk,
   putting back what is already stored, throwing away what is already in the trash);
 * an object a step needs that the robot took away is fetched back from storage first,
-  and one the robot is carrying is waited for;
+  and one the robot is carrying is waited for, as is one the robot's moving gripper is at
+  (reaching for it, or just letting go of it);
 * an object the robot brought that no remaining step needs is put back (undone);
 * a step whose object is gone for good (trash) is given up.
 
@@ -62,6 +63,12 @@ ACTIVITY = {
     "put_back": "putting back",
     "throw_away": "throwing away",
 }
+# A person does not reach for an object while the robot's moving gripper is at it: they
+# wait while the gripper is this close to it (m) and has moved in the last GRIPPER_STILL_S
+# seconds (a gripper left still after its task, holding nothing, is not in the way).
+GRIPPER_NEAR = 0.15
+GRIPPER_STILL_S = 1.5
+GRIPPER_MOVE = 0.005  # m per tick: less is standing still
 # Seconds of the actions the person adds when reacting to the robot (jittered ±15 %).
 REACTION_SECONDS = {"fetch_from_storage": 5.0, "put_back": 5.0, "open": 2.5}
 
@@ -89,6 +96,7 @@ class Person:
         self.waiting: tuple[float, str, tuple[str, ...]] | None = None
         self.rng = random.Random(f"{plan.seed}:reactions")
         self.left = False
+        self._gripper = (world.gripper, -GRIPPER_STILL_S)  # last position, when it last moved
 
     @property
     def done(self) -> bool:
@@ -98,6 +106,9 @@ class Person:
     def update(self) -> None:
         """Advance to the world's current tick: finish the activity due, begin the next."""
         tick = self.world.tick
+        g, moved = self._gripper
+        if sum((a - b) ** 2 for a, b in zip(self.world.gripper, g, strict=True)) > GRIPPER_MOVE**2:
+            self._gripper = (self.world.gripper, self.world.time)
         if self.current is not None and tick >= self.current.end_tick:
             self._finish(self.current)
             self.current = None
@@ -162,6 +173,8 @@ class Person:
         kind = step.do
         if place == "gripper":
             return ("wait", f"the robot is holding the {obj}")
+        if place != "hand" and self._gripper_at(obj):
+            return ("wait", f"the robot's gripper is at the {obj}")
         if kind == "fetch_from_storage":
             if place == "storage":
                 return None
@@ -195,6 +208,8 @@ class Person:
             where = w.place_of(name)
             if where == "gripper":
                 return ("wait", f"the robot is holding the {name}")
+            if name != obj and where != "hand" and self._gripper_at(name):
+                return ("wait", f"the robot's gripper is at the {name}")
             if where == "storage":
                 return (
                     "first",
@@ -210,6 +225,15 @@ class Person:
                 [self._reaction("open", obj, step.id)],
             )
         return None
+
+    def _gripper_at(self, name: str) -> bool:
+        """The robot's gripper is moving at ``name`` (reaching for it, or just let go)."""
+        w = self.world
+        g, moved = self._gripper
+        if w.time - moved > GRIPPER_STILL_S:
+            return False
+        p = w.position(name)
+        return sum((a - b) ** 2 for a, b in zip(w.gripper, p, strict=True)) < GRIPPER_NEAR**2
 
     # -- acting -----------------------------------------------------------------------
 
