@@ -174,9 +174,10 @@ def test_executor_killed_mid_carry_the_arm_holds_and_a_restart_finishes(
         final = _final(stream, again.task_id)
     # The restarted executor drives the arm again and the task ends with a verdict. After a
     # hold this long (the executor's restart: 10-20 s of wall time, over a minute of the
-    # day) the carton has turned in the fingers, and the place misses about 3 runs in 10
-    # (`placed outside the region`, `grasp slipped`): the grasp's physics, not the recovery,
-    # which the stall test checks to success after a short hold.
+    # day) the carton used to turn in the fingers, and the place missed 3 runs in 10
+    # (`placed outside the region`, `grasp slipped`); since the desk's harder friction
+    # (`pam.sim.arm_scene.IMPRATIO`) it succeeded in 10 of 10 here. A miss is the grasp's
+    # physics, not the recovery, which the stall test checks to success after a short hold.
     assert final.phase in (Phase.SUCCEEDED, Phase.FAILED), final
     moved = [c for c in bus.commands.items if c.time.t_s > killed_at]
     assert len(moved) > 20, "the restarted executor never commanded the arm"
