@@ -233,9 +233,7 @@ class Executor:
         # A task that failed holding something (an e-stop mid-carry, the executor killed)
         # left it in the gripper: the next task would open the fingers over whatever is
         # below; a task for that very object carries it on from the grasp.
-        held = next(
-            (n for n in self.world.object_names() if self.world.place_of(n) == "gripper"), None
-        )
+        held = self._in_gripper()
         if held is not None and held != name:
             return refuse(Refusal.BUSY, f"the gripper still holds the {held}", index)
         if place == goal:
@@ -274,8 +272,7 @@ class Executor:
 
     def _withdraw(self, task_id: str) -> None:
         """Back to the home pose after an unfinished task, if the gripper holds nothing."""
-        names = self.world.object_names()
-        if any(self.world.place_of(n) == "gripper" for n in names):
+        if self._in_gripper() is not None:
             return
         policy = WithdrawSkill()
         try:
@@ -291,6 +288,11 @@ class Executor:
         if outcome is None or not outcome.success:
             why = outcome.reason if outcome is not None else f"not home after {WITHDRAW_S:g} s"
             log.warning("executor: withdraw after task %s: %s", task_id, why)
+
+    def _in_gripper(self) -> str | None:
+        """The object the gripper holds, if any."""
+        names = self.world.object_names()
+        return next((n for n in names if self.world.place_of(n) == "gripper"), None)
 
     def _run(self, job: _Job) -> tuple[Phase, str]:
         if job.cancel.is_set():

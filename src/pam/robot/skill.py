@@ -221,11 +221,7 @@ class PickPlaceSkill:
         # last task left it) it rises first, clear of the objects standing on the way; lines
         # from one side of the base to the other go round its front (pam.robot.route).
         base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
-        start, rise = tcp, []
-        if tcp.position[2] < carry_z - 0.01:
-            start = Pose(np.array([*tcp.position[:2], carry_z]), tcp.quat)
-            rise = [self._move("approach", tcp, start, opened)]
-            rise[0].settle = False
+        start, rise = self._rise("approach", tcp, carry_z, opened)
         high = top_down(np.array([obj[0], obj[1], max(above.position[2], carry_z)]), yaw)
         self._segments = [
             *rise,
@@ -316,6 +312,16 @@ class PickPlaceSkill:
             seg.settle = False
         return segments
 
+    def _rise(self, name: str, tcp: Pose, z: float, width: float) -> tuple[Pose, list[_Segment]]:
+        """From ``tcp`` straight up to height ``z`` (m) if it is lower: the pose reached and
+        the segment (none when already that high; not settled, the motion goes on)."""
+        if tcp.position[2] >= z - 0.01:
+            return tcp, []
+        top = Pose(np.array([*tcp.position[:2], z]), tcp.quat)
+        seg = self._move(name, tcp, top, width)
+        seg.settle = False
+        return top, [seg]
+
     def _hold(self, name: str, pose: Pose, width: float, duration: float) -> _Segment:
         return _Segment(name, pose, pose, width, duration, settle=False)
 
@@ -382,11 +388,7 @@ class WithdrawSkill(PickPlaceSkill):
         base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
         home = Pose.from_matrix(*base.tcp_at(desc.Q_HOME))
         opened = desc.GRIPPER_MAX_WIDTH
-        start, rise = tcp, []
-        if tcp.position[2] < home.position[2] - 0.01:
-            start = Pose(np.array([*tcp.position[:2], home.position[2]]), tcp.quat)
-            rise = [self._move("rise", tcp, start, opened)]
-            rise[0].settle = False
+        start, rise = self._rise("rise", tcp, float(home.position[2]), opened)
         self._segments = [*rise, *self._route("home", start, home, opened, base)]
         self._segments[0].t0 = obs["time"]
         return None

@@ -134,7 +134,6 @@ class LiveArm:
         """Whether DeskSim's end of day waits: the arm holds an object or was commanded in
         the last :data:`ACTIVE_AFTER_S`, for up to :data:`END_WAIT_S` after the person is done."""
         if not self.sim.person.done:
-            self._person_done_at = None
             return False
         if self._person_done_at is None:
             self._person_done_at = self.time

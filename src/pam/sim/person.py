@@ -16,6 +16,7 @@ Every such decision is in the action log ('skip', 'wait', or an action with a
 
 from __future__ import annotations
 
+import math
 import random
 from collections import deque
 from collections.abc import Callable
@@ -96,7 +97,8 @@ class Person:
         self.waiting: tuple[float, str, tuple[str, ...]] | None = None
         self.rng = random.Random(f"{plan.seed}:reactions")
         self.left = False
-        self._gripper = (world.gripper, -GRIPPER_STILL_S)  # last position, when it last moved
+        self._gripper = world.gripper  # where the gripper was when it last moved
+        self._gripper_moved = -GRIPPER_STILL_S  # and when (s)
 
     @property
     def done(self) -> bool:
@@ -106,9 +108,8 @@ class Person:
     def update(self) -> None:
         """Advance to the world's current tick: finish the activity due, begin the next."""
         tick = self.world.tick
-        g, moved = self._gripper
-        if sum((a - b) ** 2 for a, b in zip(self.world.gripper, g, strict=True)) > GRIPPER_MOVE**2:
-            self._gripper = (self.world.gripper, self.world.time)
+        if math.dist(self.world.gripper, self._gripper) > GRIPPER_MOVE:
+            self._gripper, self._gripper_moved = self.world.gripper, self.world.time
         if self.current is not None and tick >= self.current.end_tick:
             self._finish(self.current)
             self.current = None
@@ -229,11 +230,8 @@ class Person:
     def _gripper_at(self, name: str) -> bool:
         """The robot's gripper is moving at ``name`` (reaching for it, or just let go)."""
         w = self.world
-        g, moved = self._gripper
-        if w.time - moved > GRIPPER_STILL_S:
-            return False
-        p = w.position(name)
-        return sum((a - b) ** 2 for a, b in zip(w.gripper, p, strict=True)) < GRIPPER_NEAR**2
+        moving = w.time - self._gripper_moved <= GRIPPER_STILL_S
+        return moving and math.dist(w.gripper, w.position(name)) < GRIPPER_NEAR
 
     # -- acting -----------------------------------------------------------------------
 
