@@ -177,7 +177,10 @@ def test_watch_prints_each_version_until_ctrl_c(pam, service, examples: Path) ->
         assert (event["version"], event["reason"]) == (2, "day 5")
         assert memory.from_dict(event["memory"]) == memory.load(day5)
         watch.send_signal(signal.SIGINT)
-        assert watch.wait(10) == 0
+        try:  # Ctrl-C ends the stream (it once hung inside gRPC's wait: never again)
+            assert watch.wait(10) == 0
+        finally:
+            watch.kill()
 
 
 def test_watch_ends_on_deletion(pam, service, examples: Path) -> None:

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -138,9 +140,15 @@ def rollback(store: MemoryStore, args: argparse.Namespace) -> int:
 
 
 def watch(store: MemoryStore, args: argparse.Namespace) -> int:
+    """Print every version until the memory is deleted or Ctrl-C. Ctrl-C sets a stop event
+    that ends the stream cleanly (a KeyboardInterrupt raised inside gRPC's blocking wait
+    was once lost there, and the watch never ended)."""
     key = _key(args)
+    stop = threading.Event()
+    on_main = threading.current_thread() is threading.main_thread()  # else no handler
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.set()) if on_main else None
     try:
-        for event in store.watch(key, after_version=args.after):
+        for event in store.watch(key, after_version=args.after, stop=stop):
             if isinstance(event, MemoryDeleted):
                 _emit(
                     args,
@@ -155,8 +163,9 @@ def watch(store: MemoryStore, args: argparse.Namespace) -> int:
                 data,
                 f"{key} version {i.version} by {i.author} at {_when(i)}: {i.reason or '-'}",
             )
-    except KeyboardInterrupt:
-        pass
+    finally:
+        if on_main:
+            signal.signal(signal.SIGINT, previous)
     return EXIT_OK
 
 
