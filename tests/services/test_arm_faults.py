@@ -19,6 +19,7 @@ service (``--world robot_sim --arm bus``) and the test's own peer, on loopback Z
 from __future__ import annotations
 
 import json
+import re
 import signal
 from pathlib import Path
 
@@ -228,6 +229,9 @@ def test_a_stalled_command_stream_trips_the_watchdog_and_fails_the_task(spawn, h
         assert final.phase is Phase.SUCCEEDED, (final, exe.output()[-2000:])
     assert bus.place_of("milk") == "storage"
     assert exe.terminate() == 0 and sim.terminate() == 0
+    # The day's line counts the stall's reply that never came (the period went on).
+    late = re.search(r"arm: .*?(\d+) late replies", sim.output())
+    assert late and int(late[1]) >= 1, sim.output()[-2000:]
 
 
 def test_robot_sim_restarted_mid_day_the_stack_recovers_and_keeps_memory(

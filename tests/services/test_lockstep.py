@@ -23,13 +23,15 @@ from pam.v1 import common_pb2, decision_pb2
 from tests.services.conftest import Seen, ep, free_port
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "memories" / "fsm_day5.yaml"
-STEPS = 200  # 20 s of Scenario A with day 5's memory: a task dispatched at 7 s and carried out
+STEPS = 200  # 20 s of Scenario A with day 5's memory: a task dispatched at 7 s, the object taken
 pytestmark = pytest.mark.slow
 
 
-def _live_day(session, port: int, out: Path, robot: str, tick_delay: float):
-    """One lockstep day as fast as it goes: the decisions (time, task, dispatched, veto,
-    skipped ticks) and the day's truth files."""
+def _live_day(session, port: int, out: Path, robot: str, tick_delay: float, arm: str):
+    """One lockstep day as fast as it goes, with robot_sim's ``arm`` ('scripted', or
+    'physical': the FR3 in MuJoCo, commanded by the executor over the bus, as in
+    ``make demo``): the decisions (time, task, dispatched, veto, skipped ticks) and the
+    day's truth files."""
     choose_platform()  # robot_sim renders in this process: EGL before MuJoCo is imported
     from pam_camera_service.config import CameraConfig
     from pam_camera_service.service import CameraService
@@ -47,8 +49,9 @@ def _live_day(session, port: int, out: Path, robot: str, tick_delay: float):
     memory = MemoryServer(MemoryServiceConfig(db=out / "memory.db", addr="127.0.0.1:0")).start()
     store = RemoteMemoryStore(memory.address)
     store.create(MemoryKey("demo", "fsm"), load(EXAMPLE), author="import", reason="day 5's")
+    bus = {"arm": "bus", "max_task_time": 60.0} if arm == "physical" else {}
     executor = ExecutorServer(ExecutorServiceConfig(addr="127.0.0.1:0", world="robot_sim",
-                                                    robot=robot, zenoh=zenoh)).start()  # fmt: skip
+                                                    robot=robot, zenoh=zenoh, **bus)).start()  # fmt: skip
     stop = threading.Event()
     camera = CameraService(CameraConfig(robot=robot, zenoh=zenoh), stop)
     predictor = PredictorService(
@@ -65,7 +68,7 @@ def _live_day(session, port: int, out: Path, robot: str, tick_delay: float):
             time.sleep(0.05)
         sim = RobotSimService(RobotSimConfig(rate=0.0, render=(64, 48), render_fps=1.0, out=out, max_steps=STEPS,
                                              lockstep=True, lockstep_expect=LOCKSTEP_PARTICIPANTS,
-                                             robot=robot, zenoh=zenoh))  # fmt: skip
+                                             robot=robot, zenoh=zenoh, arm=arm))  # fmt: skip
         assert sim.run() == 0  # returns once every tick was acked
     finally:
         stop.set()
@@ -82,16 +85,18 @@ def _live_day(session, port: int, out: Path, robot: str, tick_delay: float):
     return decisions, truth
 
 
-def test_the_same_day_twice_in_lockstep_even_with_a_slow_predictor(hub, tmp_path):
+@pytest.mark.parametrize("arm", ["scripted", "physical"])
+def test_the_same_day_twice_in_lockstep_even_with_a_slow_predictor(hub, tmp_path, arm):
     session, port = hub
-    fast, fast_truth = _live_day(session, port, tmp_path / "fast", "ls1", 0.0)
-    slow, slow_truth = _live_day(session, port, tmp_path / "slow", "ls2", 0.1)  # +2 s a day
+    fast, fast_truth = _live_day(session, port, tmp_path / "fast", f"ls1{arm}", 0.0, arm)
+    slow, slow_truth = _live_day(session, port, tmp_path / "slow", f"ls2{arm}", 0.1, arm)
     assert [t for t, *_ in fast] == list(range(STEPS // 10 + 1))  # every second, t = 0 .. 20
     assert any(dispatched for _, _, dispatched, *_ in fast), fast  # a task was carried out
     assert all(dropped == 0 for *_, dropped in slow)  # slow, yet no tick skipped
     assert slow == fast
     assert slow_truth == fast_truth
-    assert b'"actor":"robot"' in fast_truth["truth/actions.jsonl"]  # the executor's task ran
+    # The executor's task ran: the arm took the object (the physical arm's carry ends later).
+    assert b'"kind":"robot_pick"' in fast_truth["truth/events.jsonl"]
 
 
 def test_a_participant_killed_mid_day_does_not_hang_robot_sim(spawn, hub):

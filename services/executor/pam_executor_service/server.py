@@ -107,10 +107,13 @@ class ExecutorServer(GrpcServer):
             views = wanted_views(learned) if learned is not None else ()
             if self.recorder is not None:
                 factory, views = self.recorder.factory(factory), VIEWS
-            runtime = BusArmRuntime(session, config.robot, world, views=views)
-            # robot_sim waits for the command answering each RobotState itself, so the
-            # tick is done for the executor once the predictor's dispatch is in.
-            ready = lambda tick: True  # noqa: E731
+            runtime = BusArmRuntime(
+                session, config.robot, world, views=views, lockstep=lambda: clock.lockstep
+            )
+            # robot_sim waits for the answer to each RobotState itself, so the tick is done
+            # for the executor once the predictor's dispatch is in and, if it brought a
+            # task, that task has engaged the arm (its policy answers the next state).
+            ready = lambda tick: executor.idle or runtime.engaged  # noqa: E731
         else:
             world = RobotSimWorld(session, config.robot)
             runtime = RobotSimRuntime(session, config.robot, world, clock=clock)

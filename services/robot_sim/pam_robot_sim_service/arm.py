@@ -13,7 +13,15 @@ what a real arm's bridge does:
 * while commands stream, each period waits (up to :data:`REPLY_WAIT_S` of wall time) for
   the command answering its RobotState, as a simulator's synchronous mode does: the arm
   tracks the executor's targets one period after each state at any ``--rate``, also when
-  the simulation runs faster than real time.
+  the simulation runs faster than real time;
+* in lockstep every period waits (up to :data:`LOCKSTEP_REPLY_WAIT_S`) for an ArmCommand
+  stamped with its RobotState's time, once an executor has answered one: the executor
+  answers every state then, an idle one with an ArmCommand without a target, so when a
+  stream starts, stops or holds never depends on how fast the executor is.
+A reply that does not come in time is counted (the day's line says how many: in lockstep,
+any makes the day depend on the machine's load), and the periods after it go on without
+waiting until the next command arrives, so a dead executor costs one wait, not one a
+period.
 
 Safety, as Franka's arm keeps it. A **watchdog**: once commands stream, no accepted
 ArmCommand for :data:`WATCHDOG_S` of simulated time holds the arm where it is and says so
@@ -56,6 +64,8 @@ WATCHDOG_S = 0.2  # s of simulated time without an accepted ArmCommand while str
 # s of wall time a period waits for the command answering its RobotState while commands
 # stream (the executor's reply; a slower one counts towards the watchdog in simulated time).
 REPLY_WAIT_S = 0.5
+# The same wait in lockstep, where the day must not depend on how fast the executor is.
+LOCKSTEP_REPLY_WAIT_S = 5.0
 APPLIED_LOG = 10_000  # (seq, wall time applied) kept for the benchmark
 
 # (sim time s) -> the wall time (time.monotonic) the loop may reach it, or None: no pacing.
@@ -65,8 +75,9 @@ Pace = Callable[[float], float] | None
 class BusArm:
     """The physical arm of one robot_sim process, commanded over ``session``."""
 
-    def __init__(self, session: zenoh.Session, robot: str) -> None:
-        self.session, self.robot = session, robot
+    def __init__(self, session: zenoh.Session, robot: str, *, lockstep: bool = False) -> None:
+        self.session, self.robot, self.lockstep = session, robot, lockstep
+        self.reply_wait_s = LOCKSTEP_REPLY_WAIT_S if lockstep else REPLY_WAIT_S
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
         self._wake = threading.Event()
         self._subs = [
@@ -89,6 +100,9 @@ class BusArm:
         self.recoveries = 0  # latched reflexes cleared by an ErrorRecovery today
         self.reflexes: list[tuple[float, str]] = []  # (sim time, reason) of each latch
         self._latched = ""  # the controller's fault at the last period
+        self.late_replies = 0  # periods that went on without the command answering them
+        self._answered_t = -math.inf  # the newest state time an ArmCommand was stamped with
+        self._executor_seen = False  # an ArmCommand came today (lockstep: wait for each)
         self._reset_stream()
 
     def _reset_stream(self) -> None:
@@ -96,6 +110,7 @@ class BusArm:
         self._last_cmd_t: float | None = None  # sim time of the last accepted command
         self._held_at: float | None = None  # sim time the watchdog's hold began
         self._flag = ""  # the watchdog's or the last refusal's note, shown in `fault`
+        self._reply_missed = False  # the last wait timed out: no wait until a command comes
 
     # --- the day ------------------------------------------------------------------------
     def start_day(self, sim: DeskSim, pace: Pace, scene: Callable[[], None]) -> None:
@@ -125,7 +140,8 @@ class BusArm:
         pairs = ", ".join(f"{a}/{b}" for a, b in touched) or "none"
         return (
             f"robot_sim day {self.day} arm: {len(self.reflexes)} reflexes latched, "
-            f"{self.recoveries} recovered; contacts with the person: {pairs}"
+            f"{self.recoveries} recovered, {self.late_replies} late replies; "
+            f"contacts with the person: {pairs}"
         )
 
     def dress(self, msg: perception_pb2.SceneState) -> perception_pb2.SceneState:
@@ -154,8 +170,8 @@ class BusArm:
     def _period(self, pace: Pace, scene: Callable[[], None]) -> None:
         """End of a control period: apply what arrived (waiting for the wall clock, if
         paced, applying what arrives meanwhile), run the watchdog, publish the scene and
-        the arm state; while commands stream, wait up to :data:`REPLY_WAIT_S` (wall) for
-        the command that answers this state, so the next period runs with it."""
+        the arm state; while commands stream, wait up to ``reply_wait_s`` (wall) for the
+        command that answers this state, so the next period runs with it."""
         assert self.live is not None
         fault = self.live.controller.fault
         if fault and fault != self._latched:  # a reflex latched this period
@@ -172,13 +188,33 @@ class BusArm:
         self._watchdog()
         scene()
         seq = self._last_seq
-        publish(self.session, self._state_key, self.state())
-        if self._last_cmd_t is None:
+        state = self.state()
+        publish(self.session, self._state_key, state)
+        if self.lockstep:
+            return self._await_reply(state.time.t_s)
+        if self._last_cmd_t is None or self._reply_missed:
             return
-        until = time.monotonic() + REPLY_WAIT_S
+        until = time.monotonic() + self.reply_wait_s
         while self._last_seq == seq and self._last_cmd_t is not None:
             left = until - time.monotonic()
             if left <= 0 or not self._wake.wait(left):
+                self.late_replies += 1
+                self._reply_missed = True
+                return
+            self._wake.clear()
+            self._drain()
+
+    def _await_reply(self, t: float) -> None:
+        """Lockstep: wait for an ArmCommand stamped with the state at ``t`` (any command,
+        an idle one too), once an executor answers states."""
+        if not self._executor_seen or self._reply_missed:
+            return
+        until = time.monotonic() + self.reply_wait_s
+        while self._answered_t < t - 1e-9:
+            left = until - time.monotonic()
+            if left <= 0 or not self._wake.wait(left):
+                self.late_replies += 1
+                self._reply_missed = True
                 return
             self._wake.clear()
             self._drain()
@@ -201,6 +237,9 @@ class BusArm:
             elif isinstance(msg, robot_pb2.ErrorRecovery):
                 self._recover(msg)
             else:
+                if msg.HasField("time"):
+                    self._answered_t = max(self._answered_t, msg.time.t_s)
+                self._executor_seen, self._reply_missed = True, False
                 self._command(msg)
 
     def _estop(self, msg: robot_pb2.EStop) -> None:

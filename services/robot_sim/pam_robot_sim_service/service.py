@@ -80,7 +80,7 @@ class RobotSimService:
                 congestion_control=zenoh.CongestionControl.BLOCK,  # events are never dropped
             )
             if cfg.arm == "physical":
-                self._arm = BusArm(session, cfg.robot)
+                self._arm = BusArm(session, cfg.robot, lockstep=cfg.lockstep)
             if cfg.lockstep:
                 self._lockstep = Coordinator(
                     session, cfg.robot, expect=cfg.lockstep_expect, timeout_s=cfg.lockstep_timeout

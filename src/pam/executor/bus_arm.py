@@ -16,6 +16,13 @@ the policy's outcome (a success once the world also sees the object at its desti
 or with the arm's fault as the reason (the e-stop, the watchdog, a refused command, a
 reflex), when no RobotState comes for ``state_timeout_s``, or when a view the policy reads
 has had no frame for ``frame_timeout_s`` of wall time (robot_sim not rendering).
+
+In lockstep (``lockstep()`` true: robot_sim's ticks say so) it answers every RobotState
+exactly once, stamped with that state's time, since robot_sim waits for that answer: the
+running task's policy answers while a task is engaged (from its first ``start`` until
+``release``, so also between its episodes), an idle thread with an ArmCommand without a
+target otherwise; a hold answers the next state, not one already answered. When an
+episode starts, holds or stops is then a simulated time, whatever the machine's load.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 import zenoh
@@ -137,6 +145,7 @@ class BusArmRuntime:
         views: tuple[str, ...] = (),
         state_timeout_s: float = 5.0,
         frame_timeout_s: float = FRAME_TIMEOUT_S,
+        lockstep: Callable[[], bool] = lambda: False,
     ) -> None:
         """``views``: camera views to subscribe to at once (the policy's, known at start);
         a policy's other views are subscribed to when its episode starts."""
@@ -163,12 +172,47 @@ class BusArmRuntime:
         self._inherited: str | None = None  # the fault note the episode started with
         self._done_at: float | None = None
         self._last_width: float | None = None
+        self.lockstep = lockstep
+        self.engaged = False  # a task runs (lockstep: its policy answers the states)
+        self._unanswered = False  # lockstep: a tick took the latest state and sent nothing
+        self._closed = False
+        self._idle = threading.Thread(target=self._answer_idle, daemon=True, name="arm-idle")
+        self._idle.start()
 
     def _on_state(self, msg: robot_pb2.RobotState) -> None:
         with self._cond:
             self._state = msg
             self._count += 1
             self._cond.notify_all()
+
+    def _answer_idle(self) -> None:
+        """Lockstep, no task engaged: answer each state with an ArmCommand without a target."""
+        while True:
+            with self._cond:
+                self._cond.wait_for(lambda: self._closed or self._idle_due(), 0.5)
+                if self._closed:
+                    return
+                if not self._idle_due():
+                    continue
+                self._used = self._count
+                t = self._state.time.t_s
+                self._end_stream(t)  # under the lock: an engage cannot answer this state too
+
+    def _idle_due(self) -> bool:  # under the lock
+        return not self.engaged and self._count > self._used and self.lockstep()
+
+    def release(self) -> None:
+        """The task is over (its episodes and the withdraw): states are answered idle."""
+        self._answer_taken()
+        with self._cond:
+            self.engaged = False
+            self._cond.notify_all()
+
+    def _answer_taken(self) -> None:
+        """Lockstep: answer (idle) the state a tick took and left unanswered (a fault)."""
+        with self._cond:
+            if self._unanswered:
+                self._end_stream(self._state.time.t_s)
 
     def wait(self, timeout: float) -> bool:
         """Block until a RobotState arrived; False on timeout."""
@@ -191,10 +235,13 @@ class BusArmRuntime:
         policy.reset()
         self._first_command, self._done_at = None, None
         self._recover()
+        self._answer_taken()  # a fault that was not a reflex (the e-stop, the watchdog)
         self._views = wanted_views(policy)
         self.frames.watch(self._views)
         with self._cond:
-            self._used = self._count
+            self.engaged = True  # (also set by _recover, before it waits)
+            if not self.lockstep():  # free running: only states from now on
+                self._used = self._count
             self._inherited = self._state.fault if self._state is not None else None
 
     def tick(self, policy: Policy, task: str) -> Outcome | None:
@@ -203,6 +250,8 @@ class BusArmRuntime:
             return Outcome(False, f"no RobotState for {self.state_timeout_s:g} s", 0.0)
         t = state.time.t_s
         if (why := self._fault(state)) is not None:
+            with self._cond:  # answered by the next start (after its recovery) or release
+                self._unanswered = self.lockstep()
             return Outcome(False, why, 0.0)
         obs = self._observe(state, task)
         if self._views:
@@ -228,13 +277,23 @@ class BusArmRuntime:
         return outcome
 
     def hold(self) -> None:
-        """Hold the arm where it is (the gripper as last commanded) and end the stream."""
-        with self._cond:
-            state = self._state
+        """Hold the arm where it is (the gripper as last commanded) and end the stream; in
+        lockstep as the answer to the next state not answered yet."""
+        if self.lockstep():
+            with self._cond:
+                taken = self._state if self._unanswered else None
+            state = taken or self._next_state()
+        else:
+            with self._cond:
+                state = self._state
         if state is not None:
             self._stop(state)
 
     def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+        self._idle.join(2.0)
         self.frames.close()
         self._sub.undeclare()
         self._pub.undeclare()
@@ -250,12 +309,16 @@ class BusArmRuntime:
         with self._cond:
             state = self._state
         if state is None or state.estop or not state.fault.startswith(REFLEX):
+            with self._cond:
+                self.engaged = True
             return
         log.warning("executor: clearing the latched %s", state.fault)
         self._recover_pub.put(
             robot_pb2.ErrorRecovery(reason="executor, before its next task").SerializeToString()
         )
+        self._answer_taken()  # lockstep: robot_sim applies the recovery, then runs on
         with self._cond:
+            self.engaged = True  # at a task's start robot_sim waits for the executor's tick
             self._cond.wait_for(lambda: not self._state.fault.startswith(REFLEX), RECOVERY_WAIT_S)
 
     def _next_state(self) -> robot_pb2.RobotState | None:
@@ -337,6 +400,7 @@ class BusArmRuntime:
         self._send(robot_pb2.ArmCommand(), t)
 
     def _send(self, msg: robot_pb2.ArmCommand, t: float) -> None:
+        self._unanswered = False  # every message answers the latest state taken
         self._seq += 1
         msg.seq, msg.time.t_s = self._seq, t
         self._pub.put(msg.SerializeToString())

@@ -268,6 +268,9 @@ class Executor:
                 self._current = None
             if final[0] in (Phase.FAILED, Phase.CANCELLED) and self.config.withdraw:
                 self._withdraw(job.status.task_id)
+            release = getattr(self.runtime, "release", None)  # the bus arm's, in lockstep
+            if release is not None and self._queue.empty():
+                release()  # no task next: the arm's states are answered idle again
             job.done.set()
 
     def _withdraw(self, task_id: str) -> None:
