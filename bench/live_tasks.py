@@ -1,7 +1,7 @@
 """The live stack's tasks, end to end: how many the executor accepted and how they ended.
 
-Runs `make demo`'s Part 1 (``pam.demo.stack``, lockstep, no dashboard) for ``--days`` days of
-Scenario A with the chosen arm, then reads what the services printed: the executor's end of
+Runs `make demo`'s Part 1 (``pam.demo.stack``, lockstep at full speed, no dashboard) for
+``--days`` days of Scenario A with the chosen arm, then reads what the services printed: the executor's end of
 every accepted task (``task ID succeeded|failed at t=..s (ACTION): REASON``) and, with the
 physical arm, robot_sim's day lines (each reflex that latched, the recoveries and every
 contact between the arm and the person). Prints the success rate, the failures by reason,
@@ -24,6 +24,7 @@ from pam.demo.stack import DemoConfig, run
 
 TASK = re.compile(r"^task (\w+) (succeeded|failed|cancelled) at t=([\d.]+)s \((.*?)\)(?:: (.*))?$")
 CONTACTS = re.compile(r"^robot_sim day (\d+) arm: .*contacts with the person: (.*)$")
+LATE = re.compile(r"^robot_sim day (\d+) arm: .*?(\d+) late replies")
 REFLEX = re.compile(r"^robot_sim day (\d+) t=([\d.]+)s: (reflex: .*)$")
 
 
@@ -41,7 +42,7 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
-        cfg = DemoConfig(out=out, days=args.days, arm=args.arm, dashboard=False)
+        cfg = DemoConfig(out=out, days=args.days, arm=args.arm, rate=0.0, dashboard=False)
         t0 = time.monotonic()
         rows = run(cfg, echo=print)
         wall = time.monotonic() - t0
@@ -53,6 +54,7 @@ def main() -> None:
     held = sum(n for r, n in failed.items() if "person took or touched" in r)
     contacts = {int(m[1]): m[2] for line in day_lines if (m := CONTACTS.match(line))}
     reflexes = [m.groups() for line in day_lines if (m := REFLEX.match(line))]
+    late = sum(int(m[2]) for line in day_lines if (m := LATE.match(line)))
     print(f"\n{args.arm} arm, {args.days} days of scenario_a in {wall:.0f} s "
           f"({wall / max(1, args.days):.0f} s a day); mean F1 "
           f"{sum(r['f1'] for r in rows) / max(1, len(rows)):.2f}")  # fmt: skip
@@ -69,6 +71,8 @@ def main() -> None:
     if args.arm == "physical":
         touched = sum(1 for v in contacts.values() if v != "none")
         print(f"days with a contact between the arm and the person: {touched} of {len(contacts)}")
+        print(f"arm periods that went on without the executor's reply: {late} "
+              f"(0: the days do not depend on the machine's load)")  # fmt: skip
         for day, pairs in sorted(contacts.items()):
             if pairs != "none":
                 print(f"  day {day}: {pairs}")

@@ -57,9 +57,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--arm",
         choices=("scripted", "physical"),
-        default="scripted",
-        help="the live stack's arm: robot_sim's scripted arm (default, fast) or the FR3 in "
-        "MuJoCo with the OSC, driven by the executor over the bus (ArmCommand/RobotState)",
+        default="physical",
+        help="the live stack's arm: the FR3 in MuJoCo with the OSC and Pinocchio dynamics, "
+        "driven by the executor over the bus (ArmCommand/RobotState; default), or robot_sim's "
+        "scripted arm, which times a pick-and-place without physics (about twice as fast)",
     )
     p.add_argument(
         "--robots",

@@ -70,6 +70,9 @@ class DemoConfig:
     name: str = "fsm"
     kind: str = "fsm"
     render: str | None = "160x120"  # robot_sim renders for the camera feed and the dashboard
+    # Raw views per simulated second: the camera's feed takes 1, the dashboard shows 2; more
+    # costs robot_sim one render of every view each (at 10 fps, 60% of its time).
+    render_fps: float = 2.0
     dashboard: bool = True  # record a rerun .rrd of the run
     max_steps: int | None = None  # cut each day short after this many simulation ticks (tests)
     initial_memory: Path | None = None  # a memory file to start day 1 with (default: none)
@@ -78,9 +81,9 @@ class DemoConfig:
     vlm_url: str = "http://127.0.0.1:8000/v1"  # the OpenAI-compatible server (backend 'vlm')
     vlm_model: str = "Qwen/Qwen3.5-27B-FP8"
     gate: bool = False  # the predictor asks its model only on ticks with news (pam.predictor.gate)
-    # 'scripted': robot_sim's scripted arm does the tasks (fast); 'physical': the FR3 in MuJoCo
-    # (robot_sim --arm physical), driven by the executor over the bus (--arm bus).
-    arm: str = "scripted"
+    # 'physical': the FR3 in MuJoCo (robot_sim --arm physical), driven by the executor over
+    # the bus (--arm bus); 'scripted': robot_sim's scripted arm does the tasks (faster).
+    arm: str = "physical"
     robots: int = 1  # desks side by side on the bus, each with its own person (see above)
     # The memory service's database: 'sqlite' (a file in out/), 'postgres' (a throwaway
     # local cluster, pam.memory.pg_local; needs PostgreSQL's server programs), a
@@ -268,7 +271,7 @@ class Stack:
         args = ["serve", "robot_sim", "--routine", desk.routine, "--day", str(d), "--days", "1",
                 "--seed", str(desk.seed), "--rate", str(c.rate), "--out", str(self.days_dir(desk)), "--perception", c.perception, "--arm", c.arm, *self.zargs(desk)]  # fmt: skip
         if c.render:
-            args += ["--render", c.render]
+            args += ["--render", c.render, "--render-fps", f"{c.render_fps:g}"]
         if c.max_steps:
             args += ["--max-steps", str(c.max_steps)]
         if c.lockstep:
