@@ -112,8 +112,9 @@ class ExecutorServer(GrpcServer):
             )
             # robot_sim waits for the answer to each RobotState itself, so the tick is done
             # for the executor once the predictor's dispatch is in and, if it brought a
-            # task, that task has engaged the arm (its policy answers the next state).
-            ready = lambda tick: executor.idle or runtime.engaged  # noqa: E731
+            # task, that task has engaged the arm (its policy answers the next state) and
+            # no ErrorRecovery it sent is still to show in a RobotState.
+            ready = lambda tick: executor.idle or runtime.ready  # noqa: E731
         else:
             world = RobotSimWorld(session, config.robot)
             runtime = RobotSimRuntime(session, config.robot, world, clock=clock)

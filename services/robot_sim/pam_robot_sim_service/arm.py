@@ -103,6 +103,7 @@ class BusArm:
         self.late_replies = 0  # periods that went on without the command answering them
         self._answered_t = -math.inf  # the newest state time an ArmCommand was stamped with
         self._executor_seen = False  # an ArmCommand came today (lockstep: wait for each)
+        self._republish = False  # lockstep: an ErrorRecovery was applied, say so at once
         self._reset_stream()
 
     def _reset_stream(self) -> None:
@@ -218,6 +219,22 @@ class BusArm:
                 return
             self._wake.clear()
             self._drain()
+            if self._republish:  # the same instant, the reflex cleared: the one to answer
+                self._republish = False
+                publish(self.session, self._state_key, self.state())
+
+    def poll(self) -> None:
+        """Lockstep, between ticks (robot_sim waits for the participants' acks): apply an
+        ErrorRecovery sent before a task's first tick, publish the cleared state and wait
+        for its answer, so the task starts from it at the same simulated time on any run."""
+        if self.live is None:
+            return
+        self._drain()
+        if self._republish:
+            self._republish = False
+            state = self.state()
+            publish(self.session, self._state_key, state)
+            self._await_reply(state.time.t_s)
 
     def state(self) -> robot_pb2.RobotState:
         """The arm's RobotState now; ``fault`` says the most serious thing that is wrong."""
@@ -236,6 +253,7 @@ class BusArm:
                 self._estop(msg)
             elif isinstance(msg, robot_pb2.ErrorRecovery):
                 self._recover(msg)
+                self._republish = self.lockstep
             else:
                 if msg.HasField("time"):
                     self._answered_t = max(self._answered_t, msg.time.t_s)

@@ -196,15 +196,20 @@ class RobotSimService:
     def _clock(self, day: int, t: float, wall0: float, now: float, *, running: bool) -> None:
         rate = self.config.rate or (t / (now - wall0) if now > wall0 else 1.0)
         if self._lockstep is not None:
-            self._lockstep.tick(
-                day, t, running=running, rate=rate, poll=self._answer_requests, stop=self.stop
-            )
+            self._lockstep.tick(day, t, running=running, rate=rate, poll=self._poll, stop=self.stop)
             return
         publish(
             self.session,
             keys.CLOCK.key(self.config.robot),
             common_pb2.ClockTick(now=wire.sim_time(day, t), rate=rate, day_running=running),
         )
+
+    def _poll(self) -> None:
+        """While a lockstep tick waits for its acks: pick-and-place requests, and the
+        physical arm's ErrorRecovery sent before a task's first tick."""
+        self._answer_requests()
+        if self._arm is not None:
+            self._arm.poll()
 
     # -- pick-and-place requests ------------------------------------------------------
 

@@ -21,8 +21,11 @@ In lockstep (``lockstep()`` true: robot_sim's ticks say so) it answers every Rob
 exactly once, stamped with that state's time, since robot_sim waits for that answer: the
 running task's policy answers while a task is engaged (from its first ``start`` until
 ``release``, so also between its episodes), an idle thread with an ArmCommand without a
-target otherwise; a hold answers the next state, not one already answered. When an
-episode starts, holds or stops is then a simulated time, whatever the machine's load.
+target otherwise; a hold answers the next state, not one already answered; after a
+reflex the ErrorRecovery goes out alone, and the state robot_sim publishes again once it
+applied it is the one answered (messages on two keys need not arrive in the order sent).
+When an episode starts, holds, recovers or stops is then a simulated time, whatever the
+machine's load.
 """
 
 from __future__ import annotations
@@ -174,6 +177,7 @@ class BusArmRuntime:
         self._last_width: float | None = None
         self.lockstep = lockstep
         self.engaged = False  # a task runs (lockstep: its policy answers the states)
+        self._recovering = False  # an ErrorRecovery is out, its RobotState not back yet
         self._unanswered = False  # lockstep: a tick took the latest state and sent nothing
         self._closed = False
         self._idle = threading.Thread(target=self._answer_idle, daemon=True, name="arm-idle")
@@ -183,6 +187,7 @@ class BusArmRuntime:
         with self._cond:
             self._state = msg
             self._count += 1
+            self._unanswered = False  # a new state (after a recovery) is the one to answer
             self._cond.notify_all()
 
     def _answer_idle(self) -> None:
@@ -197,6 +202,12 @@ class BusArmRuntime:
                 self._used = self._count
                 t = self._state.time.t_s
                 self._end_stream(t)  # under the lock: an engage cannot answer this state too
+
+    @property
+    def ready(self) -> bool:
+        """Lockstep: a task has engaged the arm and no recovery is out (the tick may go)."""
+        with self._cond:
+            return self.engaged and not self._recovering
 
     def _idle_due(self) -> bool:  # under the lock
         return not self.engaged and self._count > self._used and self.lockstep()
@@ -235,7 +246,7 @@ class BusArmRuntime:
         policy.reset()
         self._first_command, self._done_at = None, None
         self._recover()
-        self._answer_taken()  # a fault that was not a reflex (the e-stop, the watchdog)
+        self._answer_taken()  # a fault not cleared by a recovery (the e-stop, the watchdog)
         self._views = wanted_views(policy)
         self.frames.watch(self._views)
         with self._cond:
@@ -313,13 +324,22 @@ class BusArmRuntime:
                 self.engaged = True
             return
         log.warning("executor: clearing the latched %s", state.fault)
-        self._recover_pub.put(
-            robot_pb2.ErrorRecovery(reason="executor, before its next task").SerializeToString()
-        )
-        self._answer_taken()  # lockstep: robot_sim applies the recovery, then runs on
-        with self._cond:
-            self.engaged = True  # at a task's start robot_sim waits for the executor's tick
-            self._cond.wait_for(lambda: not self._state.fault.startswith(REFLEX), RECOVERY_WAIT_S)
+        with self._cond:  # lockstep: not ready for the tick until the recovery shows
+            self.engaged, self._recovering = True, True
+        try:
+            self._recover_pub.put(
+                robot_pb2.ErrorRecovery(reason="executor, before its next task").SerializeToString()
+            )
+            # In lockstep robot_sim applies it while it waits (for this state's answer, or
+            # for the executor's tick) and publishes the state again, cleared, at the same
+            # time: the episode's first tick answers that one.
+            with self._cond:
+                self._cond.wait_for(
+                    lambda: not self._state.fault.startswith(REFLEX), RECOVERY_WAIT_S
+                )
+        finally:
+            with self._cond:
+                self._recovering = False
 
     def _next_state(self) -> robot_pb2.RobotState | None:
         with self._cond:
