@@ -72,7 +72,7 @@ def main() -> None:
         touched = sum(1 for v in contacts.values() if v != "none")
         print(f"days with a contact between the arm and the person: {touched} of {len(contacts)}")
         print(f"arm periods that went on without the executor's reply: {late} "
-              f"(0: the days do not depend on the machine's load)")  # fmt: skip
+              f"(0: the arm never went on without its answer)")  # fmt: skip
         for day, pairs in sorted(contacts.items()):
             if pairs != "none":
                 print(f"  day {day}: {pairs}")
