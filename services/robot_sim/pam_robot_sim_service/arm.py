@@ -189,29 +189,27 @@ class BusArm:
         self._watchdog()
         scene()
         seq = self._last_seq
-        state = self.state()
-        publish(self.session, self._state_key, state)
+        t = self._publish_state()
         if self.lockstep:
-            return self._await_reply(state.time.t_s)
-        if self._last_cmd_t is None or self._reply_missed:
-            return
-        until = time.monotonic() + self.reply_wait_s
-        while self._last_seq == seq and self._last_cmd_t is not None:
-            left = until - time.monotonic()
-            if left <= 0 or not self._wake.wait(left):
-                self.late_replies += 1
-                self._reply_missed = True
-                return
-            self._wake.clear()
-            self._drain()
+            return self._await_reply(t)
+        if self._last_cmd_t is not None:  # streaming: the command with the next seq
+            self._wait_reply(lambda: self._last_seq == seq and self._last_cmd_t is not None)
 
     def _await_reply(self, t: float) -> None:
         """Lockstep: wait for an ArmCommand stamped with the state at ``t`` (any command,
         an idle one too), once an executor answers states."""
-        if not self._executor_seen or self._reply_missed:
+        if self._executor_seen:
+            self._wait_reply(lambda: self._answered_t < t - 1e-9)
+
+    def _wait_reply(self, pending: Callable[[], bool]) -> None:
+        """Apply what arrives while ``pending()`` holds, for up to ``reply_wait_s`` (wall);
+        a reply that does not come is counted and no period waits until a command comes.
+        An ErrorRecovery applied meanwhile (lockstep) publishes the same instant again,
+        cleared: that state is the one to answer."""
+        if self._reply_missed:
             return
         until = time.monotonic() + self.reply_wait_s
-        while self._answered_t < t - 1e-9:
+        while pending():
             left = until - time.monotonic()
             if left <= 0 or not self._wake.wait(left):
                 self.late_replies += 1
@@ -219,9 +217,15 @@ class BusArm:
                 return
             self._wake.clear()
             self._drain()
-            if self._republish:  # the same instant, the reflex cleared: the one to answer
+            if self._republish:
                 self._republish = False
-                publish(self.session, self._state_key, self.state())
+                self._publish_state()
+
+    def _publish_state(self) -> float:
+        """Publish the RobotState now; its time."""
+        state = self.state()
+        publish(self.session, self._state_key, state)
+        return state.time.t_s
 
     def poll(self) -> None:
         """Lockstep, between ticks (robot_sim waits for the participants' acks): apply an
@@ -232,9 +236,7 @@ class BusArm:
         self._drain()
         if self._republish:
             self._republish = False
-            state = self.state()
-            publish(self.session, self._state_key, state)
-            self._await_reply(state.time.t_s)
+            self._await_reply(self._publish_state())
 
     def state(self) -> robot_pb2.RobotState:
         """The arm's RobotState now; ``fault`` says the most serious thing that is wrong."""

@@ -250,7 +250,6 @@ class BusArmRuntime:
         self._views = wanted_views(policy)
         self.frames.watch(self._views)
         with self._cond:
-            self.engaged = True  # (also set by _recover, before it waits)
             if not self.lockstep():  # free running: only states from now on
                 self._used = self._count
             self._inherited = self._state.fault if self._state is not None else None
@@ -316,16 +315,14 @@ class BusArmRuntime:
         before this one, as Franka's ``automaticErrorRecovery()`` is called before a motion:
         an ErrorRecovery, then up to :data:`RECOVERY_WAIT_S` of wall time for a RobotState
         without it. An engaged e-stop is never touched; a fault that stays ends the episode
-        at its first tick, with its reason."""
-        with self._cond:
-            state = self._state
-        if state is None or state.estop or not state.fault.startswith(REFLEX):
-            with self._cond:
-                self.engaged = True
+        at its first tick, with its reason. Engages the arm (the task answers the states)."""
+        with self._cond:  # from now on the task's ticks answer the states (lockstep), and
+            state = self._state  # the tick may go once a recovery, if any, shows
+            latched = state is not None and not state.estop and state.fault.startswith(REFLEX)
+            self.engaged, self._recovering = True, latched
+        if not latched:
             return
         log.warning("executor: clearing the latched %s", state.fault)
-        with self._cond:  # lockstep: not ready for the tick until the recovery shows
-            self.engaged, self._recovering = True, True
         try:
             self._recover_pub.put(
                 robot_pb2.ErrorRecovery(reason="executor, before its next task").SerializeToString()
