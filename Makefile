@@ -10,8 +10,11 @@ export TRANSFORMERS_OFFLINE ?= 1
 bootstrap:
 	@./scripts/bootstrap.sh
 
+# Two pytest workers (pytest-xdist), each file on one of them: the suite spends half its
+# time in service tests that wait on other processes, so the two cores stay busy.
+TEST_WORKERS ?= 2
 test: bootstrap lint
-	$(PY) -m pytest -q --durations=25
+	$(PY) -m pytest -q --durations=25 -n $(TEST_WORKERS) --dist loadfile
 
 lint: bootstrap
 	$(VENV)/bin/ruff check src services tests bench

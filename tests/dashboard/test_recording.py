@@ -14,8 +14,9 @@ import pytest
 import rerun as rr
 import rerun.chunk as rc
 
-from pam.dashboard import DashboardLogger, blueprint, rrd
-from pam.dashboard.blueprint import PANEL_ENTITIES
+from pam.dashboard import rrd
+from pam.dashboard.blueprint import PANEL_ENTITIES, blueprint
+from pam.dashboard.logger import DashboardLogger
 from pam.dashboard.timeline import DAY_GAP_S
 from pam.memory import codec
 from pam.memory.store import MemoryKey, MemoryVersion, VersionInfo

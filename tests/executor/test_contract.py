@@ -21,6 +21,9 @@ def test_a_task_runs_to_success_and_streams_each_phase(rig: Rig):
     assert [s.progress for s in seen] == sorted(s.progress for s in seen)
     assert 5.0 < seen[-1].time - seen[0].time < 20.0  # simulated seconds
     assert rig.scene.world.place_of("milk") == "near_person"
+    assert rig.api.status("milk-1") == seen[-1]  # asked: what the stream last carried
+    with pytest.raises(KeyError):
+        rig.api.status("no-such-task")
     # The same request id again is idempotent: the task's latest status, nothing new runs.
     again = rig.api.dispatch(T2, task_index=1, request_id="milk-1")
     assert (again.phase, again.task_id) == (Phase.SUCCEEDED, "milk-1")

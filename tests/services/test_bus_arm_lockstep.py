@@ -5,16 +5,18 @@ The test plays robot_sim on a real Zenoh session: it publishes RobotState messag
 time, as robot_sim does in lockstep (the next only once the last is answered), and records
 what the executor's ``BusArmRuntime``, on a session of its own connected over loopback TCP as
 a separate process's would be, sends back, in arrival order. Idle, each state gets an
-ArmCommand without a target; engaged, the policy's tick answers; a hold answers the next
-state, not one already answered; after a reflex the ErrorRecovery goes out alone and the
+ArmCommand without a target; engaged, the policy's tick answers; a hold takes the next
+state, not one already answered, and answers it only at the next start (the executor has
+recorded the task's end by then); after a reflex the ErrorRecovery goes out alone and the
 state published again once it is applied is the one answered; released, the answers are
 idle again. Every answer is stamped
-with the time of the state it answers. Waits on messages, never on sleeps.
+with the time of the state it answers. Waits on messages and routes, never on fixed sleeps.
 """
 
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -69,6 +71,13 @@ def test_every_state_is_answered_once_idle_engaged_held_recovered(hub) -> None:
     world = BusDeskWorld(exe, ROBOT, load_routine("scenario_a"))
     runtime = BusArmRuntime(exe, ROBOT, world, lockstep=lambda: True)
     policy = _Still()
+    # Both ways routed before the first state (one published earlier is lost, never answered).
+    probe = session.declare_publisher(keys.ARM_STATE.key(ROBOT))
+    deadline = time.monotonic() + 10.0
+    while not (probe.matching_status.matching and runtime._pub.matching_status.matching):
+        assert time.monotonic() < deadline, "the executor's session never matched the test's"
+        time.sleep(0.01)
+    probe.undeclare()
 
     def answers(t: float) -> list[robot_pb2.ArmCommand]:
         return [m for k, m in sent.items if k == "command" and abs(m.time.t_s - t) < 1e-9]
@@ -96,36 +105,49 @@ def test_every_state_is_answered_once_idle_engaged_held_recovered(hub) -> None:
         (cmd,) = step(0.15)
         th.join(5)
         assert cmd.WhichOneof("target") == "ee_target"
-        # A hold answers the next state (0.15 is answered already): target, then the end.
+        # A hold takes the next state (0.15 is answered already) and ends the episode
+        # there: its answer (target, then the end) waits for the release (or the next
+        # start), so robot_sim stays at 0.20 until the executor has recorded the task's end.
         th = in_thread(runtime.hold)
-        held = step(0.20, n=2)
+        publish(session, keys.ARM_STATE.key(ROBOT), _state(0.20))
         th.join(5)
-        assert [m.WhichOneof("target") for m in held] == ["ee_target", None]
+        assert not th.is_alive()
+        assert not sent.wait(lambda _: answers(0.20), 0.3), "answered before the end was recorded"
+        runtime.release()
+        assert sent.wait(lambda _: len(answers(0.20)) == 2, 10.0), sent.items
+        assert [m.WhichOneof("target") for m in answers(0.20)] == ["ee_target", None]
+        # A new task: its ticks answer 0.25 and 0.30.
+        runtime.start(policy)
+        for t in (0.25, 0.30):
+            th = in_thread(lambda: runtime.tick(policy, ""))
+            (cmd,) = step(t)
+            th.join(5)
+            assert cmd.WhichOneof("target") == "ee_target"
         # A reflex: the tick ends the episode and leaves the state unanswered; the next
         # start sends the ErrorRecovery alone and is not ready for a lockstep tick until
         # robot_sim publishes the state again, cleared, at the same time; the new episode's
         # first tick answers that one.
         outcome: list = []
         th = in_thread(lambda: outcome.append(runtime.tick(policy, "")))
-        publish(session, keys.ARM_STATE.key(ROBOT), _state(0.25, REFLEX))
+        publish(session, keys.ARM_STATE.key(ROBOT), _state(0.35, REFLEX))
         th.join(5)
         assert outcome and not outcome[0].success and outcome[0].reason == REFLEX
         th = in_thread(lambda: runtime.start(policy))
         assert sent.wait(lambda items: any(k == "recover" for k, _ in items), 10.0)
-        assert not runtime.ready and answers(0.25) == []
-        publish(session, keys.ARM_STATE.key(ROBOT), _state(0.25))  # the reflex cleared
+        assert not runtime.ready and answers(0.35) == []
+        publish(session, keys.ARM_STATE.key(ROBOT), _state(0.35))  # the reflex cleared
         th.join(5)
         assert not th.is_alive() and runtime.ready
         runtime.tick(policy, "")
-        assert sent.wait(lambda _: len(answers(0.25)) == 1, 10.0), sent.items
-        assert answers(0.25)[0].WhichOneof("target") == "ee_target"
+        assert sent.wait(lambda _: len(answers(0.35)) == 1, 10.0), sent.items
+        assert answers(0.35)[0].WhichOneof("target") == "ee_target"
         # Released: idle answers again.
         runtime.release()
-        (idle,) = step(0.30)
+        (idle,) = step(0.40)
         assert idle.WhichOneof("target") is None
         # Exactly one answer per state, the hold's two messages aside.
         stamps = [round(m.time.t_s, 3) for k, m in sent.items if k == "command"]
-        assert stamps == [0.05, 0.10, 0.15, 0.20, 0.20, 0.25, 0.30]
+        assert stamps == [0.05, 0.10, 0.15, 0.20, 0.20, 0.25, 0.30, 0.35, 0.40]
         seqs = [m.seq for k, m in sent.items if k == "command"]
         assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
     finally:

@@ -14,7 +14,7 @@ import rerun.chunk as rc
 
 from pam.bus import keys
 from pam.bus.session import ZenohConfig, publish
-from pam.dashboard import blueprint
+from pam.dashboard.blueprint import blueprint
 from pam.dashboard.dashboard import Dashboard, MemorySource
 from pam.memory import codec
 from pam.memory.client import RemoteMemoryStore

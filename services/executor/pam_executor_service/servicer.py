@@ -30,10 +30,18 @@ class ExecutorServicer(pb_grpc.ExecutorServiceServicer):
         return status_to_pb(status)
 
     def Cancel(self, request: pb.CancelRequest, context: grpc.ServicerContext) -> pb.TaskStatus:
+        return self._known(context, self._executor.cancel, request.task_id)
+
+    def GetTask(self, request: pb.GetTaskRequest, context: grpc.ServicerContext) -> pb.TaskStatus:
+        return self._known(context, self._executor.status, request.task_id)
+
+    @staticmethod
+    def _known(context: grpc.ServicerContext, call, task_id: str) -> pb.TaskStatus:
+        """``call(task_id)`` as a proto status; NOT_FOUND for an id the executor never had."""
         try:
-            return status_to_pb(self._executor.cancel(request.task_id))
+            return status_to_pb(call(task_id))
         except KeyError:
-            context.abort(grpc.StatusCode.NOT_FOUND, f"no task {request.task_id!r}")
+            context.abort(grpc.StatusCode.NOT_FOUND, f"no task {task_id!r}")
             raise  # unreachable: abort raises
 
     def WatchTasks(

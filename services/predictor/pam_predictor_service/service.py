@@ -18,6 +18,13 @@ tick reaches it once the camera acked it (the tick's frames are in); time holds 
 every due second is decided (none skipped: robot_sim waits), and then it acks. The
 cadence is the simulated time's whole seconds either way, so a lockstep day decides the same
 windows at any speed.
+
+A task's end reaches the decisions at a tick, never in between: the executor's status
+stream is read into a mailbox that each decision empties. In lockstep the decision also asks
+the executor (``GetTask``) for the running task, since the stream may still be on its way:
+robot_sim holds at the tick until every RobotState up to it was answered, and the executor
+records a task's end before it answers the state that ended it, so the answer is the same
+on every run.
 """
 
 from __future__ import annotations
@@ -62,6 +69,9 @@ class PredictorService:
         self._started = None  # the lockstep tick (seq 0) the current day started at
         self._warned_at = -1e9  # when the last "behind the clock" warning was logged (wall)
         self._token = None  # the liveliness token while healthy
+        self._ended: dict[str, object] = {}  # task id -> its terminal TaskStatus (the stream's)
+        self._ended_lock = threading.Lock()
+        self._executor_api = None
         self.predictor = self._make_predictor()
         if config.gate:
             self.predictor = GatedPredictor(self.predictor)
@@ -132,8 +142,9 @@ class PredictorService:
                 for status in stream:
                     if self.stop.is_set():
                         break
-                    if status.phase.terminal:
-                        loop.task_finished(status.task_id, str(status.phase), status.reason)
+                    if status.phase.terminal:  # the next decision applies it
+                        with self._ended_lock:
+                            self._ended[status.task_id] = status
             except Exception as exc:  # the executor is down: retry, the loop backs off meanwhile
                 log.warning("executor status stream: %s", exc)
             self.stop.wait(1.0)
@@ -180,7 +191,7 @@ class PredictorService:
     def run(self) -> int:
         c = self.config
         robot = c.robot
-        executor = self._executor()
+        executor = self._executor_api = self._executor()
         with open_session(c.zenoh) as session:
             subs = [
                 subscribe(
@@ -261,6 +272,7 @@ class PredictorService:
                 self.lockstep.wait_pending(0.005)
                 continue
             t, skipped = due
+            self._apply_task_end(loop, t, lockstep=held is not None)
             if self.config.tick_delay_s:
                 time.sleep(self.config.tick_delay_s)
             if skipped:
@@ -277,6 +289,24 @@ class PredictorService:
                 self._token = None
             elif not failing and self._token is None:
                 self._token = declare_health(session, self.config.robot, "predictor")
+
+    def _apply_task_end(self, loop: PredictorLoop, t: float, *, lockstep: bool) -> None:
+        """Before deciding ``t``: tell the loop that its running task ended, if it did (the
+        stream's word, or in lockstep the executor's answer when the stream has none yet)."""
+        task_id = loop.running_id
+        with self._ended_lock:
+            status = self._ended.pop(task_id, None) if task_id else None
+            self._ended.clear()  # ends of tasks the loop no longer runs: nothing to apply
+        if task_id and status is None and lockstep and self._executor_api is not None:
+            try:
+                asked = self._executor_api.status(task_id)
+            except (KeyError, ConnectionError, RuntimeError) as exc:
+                log.warning("executor status of %s: %s", task_id, exc)
+            else:
+                status = asked if asked.phase.terminal else None
+        if status is not None:
+            at = min(status.time, t)  # the robot's outcome is stamped when it happened
+            loop.task_finished(task_id, str(status.phase), status.reason, at=at)
 
     def _behind(self, t: float, skipped: int) -> None:
         """Count skipped ticks; say so at most every 10 s (wall), with the day's total."""

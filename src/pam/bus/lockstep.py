@@ -18,11 +18,12 @@ no longer waited for; one alive but silent past the coordinator's ``timeout_s`` 
 skipped until it acks again, so no participant can hang the day. Free-running ticks
 (``lockstep`` false) pass straight to the clock; a participant costs nothing then.
 
-Two inputs still travel beside the bus's order, so their timing is kept by margin, not by
-construction: a task's end (the executor's gRPC status stream to the predictor, which has at
-least one whole lockstep round trip, robot_sim's step included, to arrive before the next
-decision) and the scene state an executor checks a dispatch against (published by robot_sim
-before the tick the predictor decided on, so it is normally long in).
+A task's end reaches the predictor by construction too: a decision asks the executor
+(gRPC ``GetTask``) when its stream has not brought the end yet, and the executor records an
+end before it answers the RobotState that ended it, which robot_sim waits for before the
+tick. One input still travels beside the bus's order, so its timing is kept by margin: the
+scene state an executor checks a dispatch against (published by robot_sim before the tick
+the predictor decided on, so it is normally long in).
 """
 
 from __future__ import annotations

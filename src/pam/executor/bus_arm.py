@@ -24,8 +24,11 @@ running task's policy answers while a task is engaged (from its first ``start`` 
 target otherwise; a hold answers the next state, not one already answered; after a
 reflex the ErrorRecovery goes out alone, and the state robot_sim publishes again once it
 applied it is the one answered (messages on two keys need not arrive in the order sent).
-When an episode starts, holds, recovers or stops is then a simulated time, whatever the
-machine's load.
+The state an episode ends at (its outcome, a hold, a fault) is answered only at ``release``
+or the next ``start``, after the executor has recorded the task's end: robot_sim cannot
+step past it before the end is on record, so a decision at a tick sees the same ends on
+every run. When an episode starts, holds, recovers or stops is then a simulated time,
+whatever the machine's load.
 """
 
 from __future__ import annotations
@@ -179,6 +182,7 @@ class BusArmRuntime:
         self.engaged = False  # a task runs (lockstep: its policy answers the states)
         self._recovering = False  # an ErrorRecovery is out, its RobotState not back yet
         self._unanswered = False  # lockstep: a tick took the latest state and sent nothing
+        self._hold_at: robot_pb2.RobotState | None = None  # ...and the answer is a hold there
         self._closed = False
         self._idle = threading.Thread(target=self._answer_idle, daemon=True, name="arm-idle")
         self._idle.start()
@@ -220,10 +224,14 @@ class BusArmRuntime:
             self._cond.notify_all()
 
     def _answer_taken(self) -> None:
-        """Lockstep: answer (idle) the state a tick took and left unanswered (a fault)."""
+        """Lockstep: answer the state a tick took and left unanswered (the episode ended
+        there): a hold at that state when the episode ended with one, then the stream's end."""
         with self._cond:
             if self._unanswered:
+                if (at := self._hold_at) is not None:
+                    self._command(pose_from_proto(at.ee_pose), self._width(at), at.time.t_s)
                 self._end_stream(self._state.time.t_s)
+            self._hold_at = None
 
     def wait(self, timeout: float) -> bool:
         """Block until a RobotState arrived; False on timeout."""
@@ -260,13 +268,14 @@ class BusArmRuntime:
             return Outcome(False, f"no RobotState for {self.state_timeout_s:g} s", 0.0)
         t = state.time.t_s
         if (why := self._fault(state)) is not None:
-            with self._cond:  # answered by the next start (after its recovery) or release
-                self._unanswered = self.lockstep()
+            if self.lockstep():  # answered by the next start (after its recovery) or release
+                with self._cond:
+                    self._unanswered, self._hold_at = True, None
             return Outcome(False, why, 0.0)
         obs = self._observe(state, task)
         if self._views:
             if missing := self.frames.stale(self._views, self.frame_timeout_s):
-                self._stop(state)
+                self._finish(state, hold=True)
                 why = missing_views_reason(missing, self._views, self.frame_timeout_s)
                 return Outcome(False, why, 0.0)
             if self.frames.waiting(self._views):  # just subscribed: the first frames are due
@@ -275,7 +284,7 @@ class BusArmRuntime:
             try:
                 obs["images"] = self.frames.images(self._views)
             except FrameError as exc:
-                self._stop(state)
+                self._finish(state, hold=True)
                 return Outcome(False, str(exc), 0.0)
         action = policy.act(obs)
         if policy.outcome is None:
@@ -283,7 +292,7 @@ class BusArmRuntime:
             return None
         outcome = self._confirmed(policy, policy.outcome, t)
         if outcome is not None:
-            self._end_stream(t)
+            self._finish(state, hold=False)
         return outcome
 
     def hold(self) -> None:
@@ -297,7 +306,7 @@ class BusArmRuntime:
             with self._cond:
                 state = self._state
         if state is not None:
-            self._stop(state)
+            self._finish(state, hold=True)
 
     def close(self) -> None:
         with self._cond:
@@ -394,6 +403,17 @@ class BusArmRuntime:
             state = self._state
         self._command(pose_from_proto(state.ee_pose), self._width(state), t)
         return None
+
+    def _finish(self, state: robot_pb2.RobotState, *, hold: bool) -> None:
+        """The episode ends at ``state``: hold there (``hold``) and end the stream. In
+        lockstep the answer waits for ``release`` or the next ``start`` (see the module)."""
+        if self.lockstep():
+            with self._cond:
+                self._unanswered, self._hold_at = True, state if hold else None
+        elif hold:
+            self._stop(state)
+        else:
+            self._end_stream(state.time.t_s)
 
     def _stop(self, state: robot_pb2.RobotState) -> None:
         """Hold at the measured pose (the gripper as last commanded), then end the stream."""

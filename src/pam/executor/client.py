@@ -110,6 +110,13 @@ class RemoteExecutor:
     def watch(self) -> RemoteStream:
         return RemoteStream(self._stub, self._index_of, self._timeout)
 
+    def status(self, task_id: str) -> TaskStatus:
+        try:
+            msg = self._stub.GetTask(pb.GetTaskRequest(task_id=task_id), timeout=self._timeout)
+        except grpc.RpcError as exc:
+            raise _error(exc, "GetTask") from None
+        return status_from_pb(msg, self._index_of(msg.action))
+
     def close(self) -> None:
         self._channel.close()
 

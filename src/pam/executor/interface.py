@@ -41,6 +41,11 @@ class TaskExecutor(Protocol):
         """Every status change of every task from now on, until closed."""
         ...
 
+    def status(self, task_id: str) -> TaskStatus:
+        """The latest status of ``task_id`` (KeyError when unknown): what the watch stream
+        last carried, without waiting for it to arrive."""
+        ...
+
 
 def skill_factory(config: SkillConfig | None = None) -> PolicyFactory:
     """The embedded policy: a :class:`PickPlaceSkill` per task."""

@@ -118,9 +118,17 @@ class PredictorLoop:
         """The catalogue index of the task System 1 is carrying out, or None."""
         return self._running
 
-    def task_finished(self, task_id: str, phase: str = "succeeded", reason: str = "") -> None:
+    @property
+    def running_id(self) -> str | None:
+        """The executor's id of that task, or None."""
+        return self._running_id
+
+    def task_finished(
+        self, task_id: str, phase: str = "succeeded", reason: str = "", at: float | None = None
+    ) -> None:
         """Call when the executor reports a terminal status (from its watch stream); the
-        outcome joins the robot's own record that the next windows carry."""
+        outcome joins the robot's own record that the next windows carry, stamped ``at``
+        (simulated s; the latest decision's time when None)."""
         if task_id != self._running_id:
             return
         index = self._running
@@ -128,7 +136,8 @@ class PredictorLoop:
         if index is not None:
             outcome = phase if phase in ("succeeded", "failed", "refused") else "failed"
             action = self.catalog[index].action
-            self.inputs.add_outcome(RobotOutcome(self._now, index, action, outcome, reason))
+            when = self._now if at is None else at
+            self.inputs.add_outcome(RobotOutcome(when, index, action, outcome, reason))
 
     def tick(self, t: float, *, dropped_ticks: int = 0) -> DecisionRecord:
         """Decide the window ending at ``t``; ``dropped_ticks`` (the stale ticks the caller

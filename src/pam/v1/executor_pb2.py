@@ -25,15 +25,15 @@ _sym_db = _symbol_database.Default()
 from pam.v1 import common_pb2 as pam_dot_v1_dot_common__pb2
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15pam/v1/executor.proto\x12\x06pam.v1\x1a\x13pam/v1/common.proto\"Y\n\x0f\x44ispatchRequest\x12\x0e\n\x06\x61\x63tion\x18\x01 \x01(\t\x12\x12\n\ntask_index\x18\x02 \x01(\x05\x12\x12\n\nrequest_id\x18\x03 \x01(\t\x12\x0e\n\x06reason\x18\x04 \x01(\t\"\x90\x01\n\nTaskStatus\x12\x0f\n\x07task_id\x18\x01 \x01(\t\x12\x0e\n\x06\x61\x63tion\x18\x02 \x01(\t\x12 \n\x05phase\x18\x03 \x01(\x0e\x32\x11.pam.v1.TaskPhase\x12\x0e\n\x06reason\x18\x04 \x01(\t\x12\x1d\n\x04time\x18\x05 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x10\n\x08progress\x18\x06 \x01(\x01\" \n\rCancelRequest\x12\x0f\n\x07task_id\x18\x01 \x01(\t\"\x13\n\x11WatchTasksRequest*\xbb\x01\n\tTaskPhase\x12\x1a\n\x16TASK_PHASE_UNSPECIFIED\x10\x00\x12\x17\n\x13TASK_PHASE_ACCEPTED\x10\x01\x12\x16\n\x12TASK_PHASE_RUNNING\x10\x02\x12\x18\n\x14TASK_PHASE_SUCCEEDED\x10\x03\x12\x15\n\x11TASK_PHASE_FAILED\x10\x04\x12\x18\n\x14TASK_PHASE_CANCELLED\x10\x05\x12\x16\n\x12TASK_PHASE_REFUSED\x10\x06\x32\xbe\x01\n\x0f\x45xecutorService\x12\x37\n\x08\x44ispatch\x12\x17.pam.v1.DispatchRequest\x1a\x12.pam.v1.TaskStatus\x12\x33\n\x06\x43\x61ncel\x12\x15.pam.v1.CancelRequest\x1a\x12.pam.v1.TaskStatus\x12=\n\nWatchTasks\x12\x19.pam.v1.WatchTasksRequest\x1a\x12.pam.v1.TaskStatus0\x01\x62\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x15pam/v1/executor.proto\x12\x06pam.v1\x1a\x13pam/v1/common.proto\"Y\n\x0f\x44ispatchRequest\x12\x0e\n\x06\x61\x63tion\x18\x01 \x01(\t\x12\x12\n\ntask_index\x18\x02 \x01(\x05\x12\x12\n\nrequest_id\x18\x03 \x01(\t\x12\x0e\n\x06reason\x18\x04 \x01(\t\"\x90\x01\n\nTaskStatus\x12\x0f\n\x07task_id\x18\x01 \x01(\t\x12\x0e\n\x06\x61\x63tion\x18\x02 \x01(\t\x12 \n\x05phase\x18\x03 \x01(\x0e\x32\x11.pam.v1.TaskPhase\x12\x0e\n\x06reason\x18\x04 \x01(\t\x12\x1d\n\x04time\x18\x05 \x01(\x0b\x32\x0f.pam.v1.SimTime\x12\x10\n\x08progress\x18\x06 \x01(\x01\" \n\rCancelRequest\x12\x0f\n\x07task_id\x18\x01 \x01(\t\"\x13\n\x11WatchTasksRequest\"!\n\x0eGetTaskRequest\x12\x0f\n\x07task_id\x18\x01 \x01(\t*\xbb\x01\n\tTaskPhase\x12\x1a\n\x16TASK_PHASE_UNSPECIFIED\x10\x00\x12\x17\n\x13TASK_PHASE_ACCEPTED\x10\x01\x12\x16\n\x12TASK_PHASE_RUNNING\x10\x02\x12\x18\n\x14TASK_PHASE_SUCCEEDED\x10\x03\x12\x15\n\x11TASK_PHASE_FAILED\x10\x04\x12\x18\n\x14TASK_PHASE_CANCELLED\x10\x05\x12\x16\n\x12TASK_PHASE_REFUSED\x10\x06\x32\xf5\x01\n\x0f\x45xecutorService\x12\x37\n\x08\x44ispatch\x12\x17.pam.v1.DispatchRequest\x1a\x12.pam.v1.TaskStatus\x12\x33\n\x06\x43\x61ncel\x12\x15.pam.v1.CancelRequest\x1a\x12.pam.v1.TaskStatus\x12=\n\nWatchTasks\x12\x19.pam.v1.WatchTasksRequest\x1a\x12.pam.v1.TaskStatus0\x01\x12\x35\n\x07GetTask\x12\x16.pam.v1.GetTaskRequest\x1a\x12.pam.v1.TaskStatusb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
 _builder.BuildTopDescriptorsAndMessages(DESCRIPTOR, 'pam.v1.executor_pb2', _globals)
 if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
-  _globals['_TASKPHASE']._serialized_start=348
-  _globals['_TASKPHASE']._serialized_end=535
+  _globals['_TASKPHASE']._serialized_start=383
+  _globals['_TASKPHASE']._serialized_end=570
   _globals['_DISPATCHREQUEST']._serialized_start=54
   _globals['_DISPATCHREQUEST']._serialized_end=143
   _globals['_TASKSTATUS']._serialized_start=146
@@ -42,6 +42,8 @@ if not _descriptor._USE_C_DESCRIPTORS:
   _globals['_CANCELREQUEST']._serialized_end=324
   _globals['_WATCHTASKSREQUEST']._serialized_start=326
   _globals['_WATCHTASKSREQUEST']._serialized_end=345
-  _globals['_EXECUTORSERVICE']._serialized_start=538
-  _globals['_EXECUTORSERVICE']._serialized_end=728
+  _globals['_GETTASKREQUEST']._serialized_start=347
+  _globals['_GETTASKREQUEST']._serialized_end=380
+  _globals['_EXECUTORSERVICE']._serialized_start=573
+  _globals['_EXECUTORSERVICE']._serialized_end=818
 # @@protoc_insertion_point(module_scope)

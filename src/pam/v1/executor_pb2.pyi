@@ -61,3 +61,9 @@ class CancelRequest(_message.Message):
 class WatchTasksRequest(_message.Message):
     __slots__ = ()
     def __init__(self) -> None: ...
+
+class GetTaskRequest(_message.Message):
+    __slots__ = ("task_id",)
+    TASK_ID_FIELD_NUMBER: _ClassVar[int]
+    task_id: str
+    def __init__(self, task_id: _Optional[str] = ...) -> None: ...

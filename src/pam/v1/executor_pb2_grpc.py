@@ -27,7 +27,9 @@ if _version_not_supported:
 
 class ExecutorServiceStub:
     """predictor -> executor (gRPC). Dispatch answers at once with ACCEPTED or REFUSED;
-    WatchTasks streams every status change of every task.
+    WatchTasks streams every status change of every task; GetTask answers a task's latest
+    status (NOT_FOUND for an unknown id): in lockstep the predictor asks it at each decision,
+    as the stream may still be on its way.
     """
 
     def __init__(self, channel):
@@ -51,11 +53,18 @@ class ExecutorServiceStub:
                 request_serializer=pam_dot_v1_dot_executor__pb2.WatchTasksRequest.SerializeToString,
                 response_deserializer=pam_dot_v1_dot_executor__pb2.TaskStatus.FromString,
                 _registered_method=True)
+        self.GetTask = channel.unary_unary(
+                '/pam.v1.ExecutorService/GetTask',
+                request_serializer=pam_dot_v1_dot_executor__pb2.GetTaskRequest.SerializeToString,
+                response_deserializer=pam_dot_v1_dot_executor__pb2.TaskStatus.FromString,
+                _registered_method=True)
 
 
 class ExecutorServiceServicer:
     """predictor -> executor (gRPC). Dispatch answers at once with ACCEPTED or REFUSED;
-    WatchTasks streams every status change of every task.
+    WatchTasks streams every status change of every task; GetTask answers a task's latest
+    status (NOT_FOUND for an unknown id): in lockstep the predictor asks it at each decision,
+    as the stream may still be on its way.
     """
 
     def Dispatch(self, request, context):
@@ -71,6 +80,12 @@ class ExecutorServiceServicer:
         raise NotImplementedError('Method not implemented!')
 
     def WatchTasks(self, request, context):
+        """Missing associated documentation comment in .proto file."""
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
+    def GetTask(self, request, context):
         """Missing associated documentation comment in .proto file."""
         context.set_code(grpc.StatusCode.UNIMPLEMENTED)
         context.set_details('Method not implemented!')
@@ -94,6 +109,11 @@ def add_ExecutorServiceServicer_to_server(servicer, server):
                     request_deserializer=pam_dot_v1_dot_executor__pb2.WatchTasksRequest.FromString,
                     response_serializer=pam_dot_v1_dot_executor__pb2.TaskStatus.SerializeToString,
             ),
+            'GetTask': grpc.unary_unary_rpc_method_handler(
+                    servicer.GetTask,
+                    request_deserializer=pam_dot_v1_dot_executor__pb2.GetTaskRequest.FromString,
+                    response_serializer=pam_dot_v1_dot_executor__pb2.TaskStatus.SerializeToString,
+            ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
             'pam.v1.ExecutorService', rpc_method_handlers)
@@ -104,7 +124,9 @@ def add_ExecutorServiceServicer_to_server(servicer, server):
  # This class is part of an EXPERIMENTAL API.
 class ExecutorService:
     """predictor -> executor (gRPC). Dispatch answers at once with ACCEPTED or REFUSED;
-    WatchTasks streams every status change of every task.
+    WatchTasks streams every status change of every task; GetTask answers a task's latest
+    status (NOT_FOUND for an unknown id): in lockstep the predictor asks it at each decision,
+    as the stream may still be on its way.
     """
 
     @staticmethod
@@ -177,6 +199,33 @@ class ExecutorService:
             target,
             '/pam.v1.ExecutorService/WatchTasks',
             pam_dot_v1_dot_executor__pb2.WatchTasksRequest.SerializeToString,
+            pam_dot_v1_dot_executor__pb2.TaskStatus.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def GetTask(request,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.unary_unary(
+            request,
+            target,
+            '/pam.v1.ExecutorService/GetTask',
+            pam_dot_v1_dot_executor__pb2.GetTaskRequest.SerializeToString,
             pam_dot_v1_dot_executor__pb2.TaskStatus.FromString,
             options,
             channel_credentials,
