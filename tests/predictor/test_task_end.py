@@ -84,3 +84,18 @@ def test_an_end_stamped_after_the_decision_counts_at_the_decision():
     svc._ended[task] = TaskStatus(task, MILK, Phase.SUCCEEDED, task_index=1, time=12.7)
     svc._apply_task_end(loop, 12.0, lockstep=False)
     assert [(r.t, r.outcome) for r in inputs.window(12.0).robot][-1] == (12.0, "succeeded")
+
+
+def test_a_task_the_executor_no_longer_knows_ended_in_failure():
+    """A restarted executor has no record of the task: asking says so (NOT_FOUND), and the
+    task counts as failed rather than running forever."""
+    loop, inputs, task = _running_loop()
+    svc = _service(Asked({}))
+    svc._apply_task_end(loop, 15.0, lockstep=True)
+    assert loop.running_id is None
+    last = inputs.window(15.0).robot[-1]
+    assert (last.t, last.outcome, last.reason) == (
+        15.0,
+        "failed",
+        "the executor no longer knows it",
+    )

@@ -72,6 +72,7 @@ class PredictorService:
         self._ended: dict[str, object] = {}  # task id -> its terminal TaskStatus (the stream's)
         self._ended_lock = threading.Lock()
         self._executor_api = None
+        self._warned_task: str | None = None  # the task whose status question last failed
         self.predictor = self._make_predictor()
         if config.gate:
             self.predictor = GatedPredictor(self.predictor)
@@ -300,8 +301,13 @@ class PredictorService:
         if task_id and status is None and lockstep and self._executor_api is not None:
             try:
                 asked = self._executor_api.status(task_id)
-            except (KeyError, ConnectionError, RuntimeError) as exc:
-                log.warning("executor status of %s: %s", task_id, exc)
+            except KeyError:  # a restarted executor: the task died with the old one
+                loop.task_finished(task_id, "failed", "the executor no longer knows it", at=t)
+                return
+            except (ConnectionError, RuntimeError) as exc:
+                if task_id != self._warned_task:  # once a task, not once a decision
+                    self._warned_task = task_id
+                    log.warning("executor status of %s: %s", task_id, exc)
             else:
                 status = asked if asked.phase.terminal else None
         if status is not None:
