@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import string
-import time
 from collections import Counter
 from dataclasses import dataclass
 
@@ -229,11 +228,8 @@ def test_ten_thousand_answers_none_raises_none_invalid_is_acted_on():
         else:
             assert (p.task_index, p.error) == (case.expected, None), (case, p.error)
 
-    t0 = time.perf_counter()
-    check()
-    elapsed = time.perf_counter() - t0
+    check()  # its speed is bench/answer_parse.py's to measure, not this test's
     assert sum(seen.values()) >= EXAMPLES, seen
     families = {"valid", "bad_index", "truncated", "nested_in_field", "nested_list", "noise_utf8"}
     assert families <= set(seen), seen
     assert acted_on_invalid == []
-    assert elapsed < 120, f"{elapsed:.0f} s for {EXAMPLES} answers"
