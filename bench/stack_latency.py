@@ -97,7 +97,7 @@ def decision_latency(n: int) -> None:
             t0 = time.perf_counter()
             loop.tick(float(t))
             lat.append((time.perf_counter() - t0) * 1000)
-            loop.task_finished(loop._running_id or "")  # let every tick dispatch again
+            loop.task_finished(loop.running_id or "")  # let every tick dispatch again
         ex.close()
     lat.sort()
     p = lambda q: lat[min(len(lat) - 1, int(q * len(lat)))]  # noqa: E731

@@ -38,6 +38,7 @@ from pam.bus.clock import RemoteClock
 from pam.bus.lockstep import Participant
 from pam.bus.service import declare_health
 from pam.bus.session import open_session, publish, subscribe
+from pam.executor.status import TaskStatus
 from pam.memory.store import MemoryDeleted, MemoryKey, NotFound, StoreError
 from pam.perception import wire
 from pam.predictor.gate import GatedPredictor, model_calls
@@ -69,7 +70,7 @@ class PredictorService:
         self._started = None  # the lockstep tick (seq 0) the current day started at
         self._warned_at = -1e9  # when the last "behind the clock" warning was logged (wall)
         self._token = None  # the liveliness token while healthy
-        self._ended: dict[str, object] = {}  # task id -> its terminal TaskStatus (the stream's)
+        self._ended: dict[str, TaskStatus] = {}  # task id -> its end, as the stream brought it
         self._ended_lock = threading.Lock()
         self._executor_api = None
         self._warned_task: str | None = None  # the task whose status question last failed
