@@ -51,14 +51,14 @@ from pam.executor.world import DESTINATION_PLACE
 from pam.memory.action import parse_action
 from pam.robot.policy import Observation, Outcome, Policy, observation
 from pam.robot.pose import Pose
-from pam.robot.skill import PickPlaceSkill, PickPlaceTask, PlaceRegion
+from pam.robot.skill import PickPlaceSkill, PickPlaceTask, PlaceRegion, SkillConfig
 from pam.robot.wire import pose_from_proto, pose_to_proto
 from pam.sim.arm_scene import grasp_site, workspace
 from pam.sim.arm_world import free_region
 from pam.sim.layout import DeskLayout
 from pam.sim.routine import Routine
 from pam.sim.trials import skill_config_at
-from pam.v1 import robot_pb2
+from pam.v1 import perception_pb2, robot_pb2
 
 log = logging.getLogger(__name__)
 
@@ -74,6 +74,14 @@ RECOVERY_WAIT_S = 2.0  # wall s for an ErrorRecovery to show in RobotState
 # simulated second by default, so from --rate 0.1 up a frame comes every wall second or
 # sooner; a source that stopped (robot_sim without --render) is named within 2 s.
 FRAME_TIMEOUT_S = 2.0
+
+
+def _centre(o: perception_pb2.ObjectState) -> np.ndarray:
+    """A reported object's centre pose (x, y, z, qw, qx, qy, qz; world); identity rotation
+    when the report has none."""
+    pose = pose_from_proto(o.pose)
+    quat = pose.quat if np.linalg.norm(pose.quat) > 0.5 else np.array([1.0, 0, 0, 0])
+    return np.concatenate([pose.position, quat])
 
 
 def missing_views_reason(missing: list[str], views: tuple[str, ...], timeout_s: float) -> str:
@@ -100,13 +108,13 @@ class BusDeskWorld(RobotSimWorld):
         """The object's reported centre pose (x, y, z, qw, qx, qy, qz; world)."""
         with self._lock:
             o = self._objects[name]
-        pose = pose_from_proto(o.pose)
-        quat = pose.quat if np.linalg.norm(pose.quat) > 0.5 else np.array([1.0, 0, 0, 0])
-        return np.concatenate([pose.position, quat])
+        return _centre(o)
 
     def pose_of(self, name: str) -> np.ndarray:
         """The grasp frame: the model's site placed by the reported centre pose."""
-        centre = self.centre_pose(name)
+        return self._grasp_frame(name, self.centre_pose(name))
+
+    def _grasp_frame(self, name: str, centre: np.ndarray) -> np.ndarray:
         pos, yaw, _ = grasp_site(self.specs[name], "wipe" in name)
         rot = Rotation.from_quat(np.roll(centre[3:], -1))
         site = rot * Rotation.from_euler("z", yaw)
@@ -114,9 +122,24 @@ class BusDeskWorld(RobotSimWorld):
         return np.concatenate([centre[:3] + rot.apply(pos), quat * np.sign(quat[0] or 1.0)])
 
     def poses(self) -> dict[str, np.ndarray]:
+        # One snapshot: a scene state that arrives meanwhile (an object gone from it) must
+        # not leave a name without its pose.
         with self._lock:
-            names = [n for n, o in self._objects.items() if o.HasField("pose")]
-        return {n: self.pose_of(n) for n in names if n in self.specs}
+            objects = {n: o for n, o in self._objects.items() if o.HasField("pose")}
+        return {n: self._grasp_frame(n, _centre(o)) for n, o in objects.items() if n in self.specs}
+
+    def person_hands(self) -> list[np.ndarray]:
+        """Where the person's hands are, as this scene state shows them: at the objects the
+        person holds or touches (the tracker reports no hand keypoints; a held object's
+        pose is its hand's). Positions, world, m."""
+        with self._lock:
+            objects = list(self._objects.values())
+        hand = perception_pb2.OBJECT_PLACE_HAND
+        return [
+            _centre(o)[:3]
+            for o in objects
+            if o.HasField("pose") and (o.place == hand or o.touched_by_person)
+        ]
 
     def half_extents(self, name: str) -> tuple[float, float, float]:
         return grasp_site(self.specs[name], "wipe" in name)[2].half_extents
@@ -129,9 +152,16 @@ class BusDeskWorld(RobotSimWorld):
             return None
         offset = self.pose_of(name)[:2] - centres[name][:2]
         lift = grasp_site(self.specs[name], "wipe" in name)[2].lift
+        hands = [h[:2] for h in self.person_hands()]
+        clearance = SkillConfig().person_clearance
+
+        def clear(spot: tuple[float, float], _z: float) -> bool:  # away from the hands
+            return all(np.linalg.norm(np.subtract(spot, h)) >= clearance for h in hands)
+
         return free_region(
-            self.layout, location, name, centres, (float(offset[0]), float(offset[1])), lift
-        )
+            self.layout, location, name, centres, (float(offset[0]), float(offset[1])), lift,
+            clear,
+        )  # fmt: skip
 
     def skill_factory(self, task: PickPlaceTask) -> PickPlaceSkill:
         """The embedded skill with the desk's parameters (those of ``pam sim trials``)."""
@@ -377,7 +407,7 @@ class BusArmRuntime:
         return state.fault if state.fault and answered else None
 
     def _observe(self, state: robot_pb2.RobotState, task: str) -> Observation:
-        return observation(
+        obs = observation(
             state.time.t_s,
             np.array(state.q),
             np.array(state.dq),
@@ -386,6 +416,8 @@ class BusArmRuntime:
             self.world.poses(),
             task,
         )
+        obs["person_hands"] = self.world.person_hands()
+        return obs
 
     def _confirmed(self, policy: Policy, outcome: Outcome, t: float) -> Outcome | None:
         """A success stands once the world reports the object at its destination (the

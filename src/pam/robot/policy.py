@@ -28,6 +28,9 @@ class Observation(TypedDict):
     # Camera name -> (H, W, 3) uint8 RGB, for policies that look (a LeRobot policy reads the
     # two back views and the wrist view); the skill controller does not need it.
     images: NotRequired[dict[str, np.ndarray]]
+    # Where perception sees the person's hands (world positions, m). The skill does not move
+    # down next to one (it waits above); without it the skill assumes nobody is near.
+    person_hands: NotRequired[list[np.ndarray]]
 
 
 @dataclass(frozen=True)

@@ -3,13 +3,19 @@
 From the object's pose (as the observation gives it) and a destination region, the skill
 plans a top-down grasp and a sequence of waypoints: approach above the object, descend,
 close, check the grasp, lift, carry, lower into the region, open, retreat. Each segment is a
-minimum-jerk trajectory sampled at the 20 Hz control rate and tracked by the OSC. The plan
-holds from any start pose: of the equivalent grasp yaws it takes one that keeps joint 7
-inside its range (:mod:`pam.robot.wrist`), the hand travels at the carry height (rising
-first when the last task left it low), and an approach or a carry from one side of the base
-to the other goes round its front (:mod:`pam.robot.route`). It checks
-that the grasp held from the finger opening and from the object following the hand, and
-ends with an :class:`pam.robot.policy.Outcome` whose reason names the failure.
+path (straight, or through via points with its corners rounded) travelled at a cruise speed
+with smooth speed-ups and slow-downs, sampled at the 20 Hz control rate and tracked by the
+OSC. When a joint nears its velocity limit the skill slows the motion down (a speed
+override, as an industrial controller has); it reacts to the measured joint speeds, so a
+singularity crossed at speed can still trip a reflex. A descent or a lowering waits while
+one of the person's hands (as perception reports them) is near where it goes down.
+
+The plan holds from any start pose: of the equivalent grasp yaws it takes one that keeps
+joint 7 inside its range (:mod:`pam.robot.wrist`), the hand travels at the carry height
+(rising first when the last task left it low), and an approach or a carry from one side of
+the base to the other goes round its front (:mod:`pam.robot.route`). It checks that the
+grasp held from the finger opening and from the object following the hand, and ends with an
+:class:`pam.robot.policy.Outcome` whose reason names the failure.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from pam.robot.route import BaseFrame, via_points
 from pam.robot.safety import Workspace
 from pam.robot.wrist import WRIST_MARGIN, choose_yaw
 
+_DOWN = ("descend", "lower")  # the segments that go down to the desk
 HELD_REACH = 0.1  # m: farther from the TCP, an object is not in the hand (the grasp frame
 # sits up to a few cm below the TCP: the fingertips stay off the table)
 
@@ -69,6 +76,16 @@ class SkillConfig:
     lift_height: float = 0.15  # carry height above the table
     speed: float = 0.3  # m/s, cruise speed of the TCP
     turn_speed: float = 1.2  # rad/s, cruise rate of the hand
+    ramp_time: float = 0.6  # s to reach the cruise speed (and to stop from it)
+    blend: float = 0.05  # m: a routed path's corners are rounded from this far before them
+    # Speed override: above ``slow_from`` of a joint's velocity limit (the largest ratio of
+    # all joints) the motion slows, linearly down to ``slowest`` of its speed at ``slow_at``.
+    slow_from: float = 0.5
+    slow_at: float = 0.8
+    slowest: float = 0.25
+    # m: a descent or a lowering waits (the hand stops) while one of the person's hands
+    # (``Observation.person_hands``) is this close, horizontally, to where it goes down
+    person_clearance: float = 0.15
     settle_tolerance: float = 0.006  # m, how close the TCP must get before the next phase
     settle_timeout: float = 2.5  # s beyond a segment's planned duration
     close_time: float = 0.9  # s to close the gripper
@@ -86,6 +103,61 @@ class SkillConfig:
         for name in ("speed", "turn_speed", "timeout", "control_period", "settle_tolerance"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.ramp_time < 0 or self.blend < 0:
+            raise ValueError("ramp_time and blend must not be negative")
+        if not 0 < self.slow_from < self.slow_at or not 0 < self.slowest <= 1:
+            raise ValueError(
+                "the speed override needs 0 < slow_from < slow_at and 0 < slowest <= 1, got "
+                f"{self.slow_from}, {self.slow_at}, {self.slowest}"
+            )
+
+
+class _Path:
+    """A polyline of TCP positions, sampled densely, with the hand turning from ``start`` to
+    ``end`` rotation as the path goes (``turn``: the fraction of the turn done at each
+    point); :meth:`pose` at a fraction of its length."""
+
+    def __init__(self, points: np.ndarray, turn: np.ndarray, start: Pose, end: Pose) -> None:
+        self.points, self.turn = points, turn
+        steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        self.arc = np.concatenate([[0.0], np.cumsum(steps)])
+        self.length = float(self.arc[-1])
+        self._r0, self._rel = start.rotation, pin.log3(start.rotation.T @ end.rotation)
+        self.angle = float(np.linalg.norm(self._rel))
+        # The steepest turn per metre, for the turn-rate bound of the timing.
+        dturn = np.abs(np.diff(turn))
+        self.turn_per_m = float(np.max(dturn / np.maximum(steps, 1e-9))) if len(steps) else 0.0
+
+    @classmethod
+    def through(cls, poses: list[Pose], turn: list[float], blend: float) -> _Path:
+        """Straight lines through the positions of ``poses``, each corner rounded by a
+        quadratic curve from ``blend`` m before it to ``blend`` m after it (less where a side
+        is short); ``turn`` gives the turn fraction at each pose."""
+        pts = [p.position for p in poses]
+        out_p, out_t = [pts[0]], [turn[0]]
+        for i in range(1, len(pts) - 1):
+            a, c, b = pts[i - 1], pts[i], pts[i + 1]
+            la, lb = np.linalg.norm(c - a), np.linalg.norm(b - c)
+            d = min(blend, 0.4 * la, 0.4 * lb)
+            if d < 1e-4:
+                out_p.append(c)
+                out_t.append(turn[i])
+                continue
+            p0, p2 = c + (a - c) * d / la, c + (b - c) * d / lb
+            t0 = turn[i] + (turn[i - 1] - turn[i]) * d / la
+            t2 = turn[i] + (turn[i + 1] - turn[i]) * d / lb
+            for u in np.linspace(0.0, 1.0, 9):
+                out_p.append((1 - u) ** 2 * p0 + 2 * u * (1 - u) * c + u**2 * p2)
+                out_t.append(t0 + (t2 - t0) * u)
+        out_p.append(pts[-1])
+        out_t.append(turn[-1])
+        return cls(np.array(out_p), np.array(out_t), poses[0], poses[-1])
+
+    def pose(self, sigma: float) -> Pose:
+        s = min(max(sigma, 0.0), 1.0) * self.length
+        position = np.array([np.interp(s, self.arc, self.points[:, k]) for k in range(3)])
+        turn = float(np.interp(s, self.arc, self.turn)) if self.length > 0 else sigma
+        return Pose.from_matrix(position, self._r0 @ pin.exp3(turn * self._rel))
 
 
 @dataclass
@@ -94,14 +166,33 @@ class _Segment:
     start: Pose
     end: Pose
     width: float  # gripper command during the segment
-    duration: float  # planned motion time; holds (grip changes) have start == end
+    duration: float  # planned motion time at full speed; holds (grip changes) have no path
     settle: bool = True  # wait until the TCP reaches ``end``
-    t0: float = 0.0
+    path: _Path | None = None
+    cruise: float = 0.0  # s: ``duration`` less one ramp (see :func:`_progress`)
+    clock: float = 0.0  # s of the segment's motion done (slower than time under the override)
+
+    def pose(self, clock: float) -> Pose:
+        if self.path is None:
+            return self.start
+        return self.path.pose(_progress(clock, self.cruise, self.duration - self.cruise))
 
 
-def _min_jerk(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10 - 15 * s + 6 * s * s)
+def _progress(t: float, cruise: float, ramp: float) -> float:
+    """The fraction of a path done at ``t`` s: speeding up smoothly for ``ramp`` s (the speed
+    follows a minimum-jerk step), cruising, slowing down for ``ramp`` s, arriving at
+    ``cruise + ramp`` s; ``ramp`` <= ``cruise``."""
+    total = cruise + ramp
+    if t <= 0.0:
+        return 0.0
+    if t >= total:
+        return 1.0
+    if t > cruise:
+        return 1.0 - _progress(total - t, cruise, ramp)
+    if t < ramp:
+        u = t / ramp
+        return ramp * u**4 * (2.5 - 3.0 * u + u * u) / cruise  # the integral of the step
+    return (t - ramp / 2) / cruise
 
 
 def _yaw(quat: np.ndarray) -> float:
@@ -133,6 +224,8 @@ class PickPlaceSkill:
         self._t_start: float | None = None
         self._last: Action | None = None
         self._grasp_offset = np.zeros(3)
+        self._speed = 1.0  # the speed override's factor
+        self._t_last = 0.0
         self.phase = "idle"
 
     # --- Policy ---------------------------------------------------------------------------
@@ -141,7 +234,7 @@ class PickPlaceSkill:
         t = observation["time"]
         tcp = Pose.from_vector(observation["ee_pose"])
         if self._t_start is None:
-            self._t_start = t
+            self._t_start = self._t_last = t
             self._last = Action(tcp, observation["gripper_width"])
             if (why := self._plan(observation, tcp)) is not None:
                 return self._finish(False, why, t)
@@ -153,8 +246,12 @@ class PickPlaceSkill:
         if (why := self._check_grasp(observation, tcp)) is not None:
             return self._finish(False, why, t)
         seg = self._segments[self._index]
-        elapsed = t - seg.t0
-        if elapsed >= seg.duration:
+        dt, self._t_last = t - self._t_last, t
+        rate = self._override(observation["dq"], dt) if seg.path is not None else 1.0
+        if seg.name in _DOWN and self._person_near(observation, seg.end):
+            rate = 0.0  # the hand stops where it is until the person's hand has gone
+        seg.clock += rate * dt
+        if seg.clock >= seg.duration:
             reached = np.linalg.norm(tcp.position - seg.end.position) < self.config.settle_tolerance
             if not seg.settle or reached:
                 if (why := self._on_segment_done(seg, observation)) is not None:
@@ -163,14 +260,33 @@ class PickPlaceSkill:
                 if self._index == len(self._segments):
                     return self._finish_placed(observation, t)
                 seg = self._segments[self._index]
-                seg.t0 = t
-                elapsed = 0.0
-            elif elapsed > seg.duration + self.config.settle_timeout:
+                rate = self._speed if seg.path is not None else 1.0
+                if seg.name in _DOWN and self._person_near(observation, seg.end):
+                    rate = 0.0
+            elif seg.clock > seg.duration + self.config.settle_timeout:
                 return self._finish(False, f"timeout: TCP did not reach the {seg.name} pose", t)
         self.phase = seg.name
-        s = _min_jerk((elapsed + self.config.control_period) / max(seg.duration, 1e-9))
-        self._last = Action(seg.start.interpolate(seg.end, s), seg.width)
+        self._last = Action(seg.pose(seg.clock + rate * self.config.control_period), seg.width)
         return self._last
+
+    def _person_near(self, obs: Observation, end: Pose) -> bool:
+        """A hand of the person near (:attr:`SkillConfig.person_clearance`) where the
+        segment ending at ``end`` goes down. The skill's timeout still runs meanwhile."""
+        for hand in obs.get("person_hands", ()):
+            if np.linalg.norm(hand[:2] - end.position[:2]) < self.config.person_clearance:
+                return True
+        return False
+
+    def _override(self, dq: np.ndarray, dt: float) -> float:
+        """The speed factor for this tick, from how near the fastest joint is to its limit:
+        it falls within 0.15 s and recovers over one ramp time."""
+        cfg = self.config
+        ratio = float(np.max(np.abs(dq) / desc.DQ_LIMIT))
+        band = (ratio - cfg.slow_from) / (cfg.slow_at - cfg.slow_from)
+        wanted = float(np.clip(1.0 - band * (1.0 - cfg.slowest), cfg.slowest, 1.0))
+        up, down = dt / max(cfg.ramp_time, 0.05), dt / 0.15
+        self._speed = float(np.clip(wanted, self._speed - down, self._speed + up))
+        return self._speed
 
     # --- planning -------------------------------------------------------------------------
     def _plan(self, obs: Observation, tcp: Pose) -> str | None:
@@ -221,17 +337,14 @@ class PickPlaceSkill:
         # last task left it) it rises first, clear of the objects standing on the way; lines
         # from one side of the base to the other go round its front (pam.robot.route).
         base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
-        start, rise = self._rise("approach", tcp, carry_z, opened)
         high = top_down(np.array([obj[0], obj[1], max(above.position[2], carry_z)]), yaw)
         self._segments = [
-            *rise,
-            *self._route("approach", start, high, opened, base),
+            self._route("approach", tcp, high, opened, base, z=carry_z),
             self._move("descend", high, grasp, opened),
             self._hold("close", grasp, closed, cfg.close_time),
             self._move("lift", grasp, lift, closed),
             *self._carried(lift, over, place, retreat, base),
         ]
-        self._segments[0].t0 = obs["time"]
         return None
 
     def _plan_held(self, obs: Observation, tcp: Pose) -> str | None:
@@ -262,7 +375,6 @@ class PickPlaceSkill:
             self._move("lift", tcp, lift, 0.0),
             *self._carried(lift, over, place, retreat, base),
         ]
-        self._segments[0].t0 = obs["time"]
         return None
 
     def _out_of_reach(self, **poses: Pose) -> str | None:
@@ -279,48 +391,49 @@ class PickPlaceSkill:
         """From the lifted grasp: carry, lower, open, retreat."""
         opened, closed = desc.GRIPPER_MAX_WIDTH, 0.0
         return [
-            *self._route("carry", lift, over, closed, base),
+            self._route("carry", lift, over, closed, base),
             self._move("lower", over, place, closed),
             self._hold("release", place, opened, self.config.open_time),
             self._move("retreat", place, retreat, opened),
         ]
 
     def _move(self, name: str, start: Pose, end: Pose, width: float) -> _Segment:
-        dist = float(np.linalg.norm(end.position - start.position))
-        angle = float(np.linalg.norm(_rotvec(start, end)))
-        # Minimum jerk peaks at 1.875x the mean speed: size the time so the peak is ``speed``.
-        duration = max(1.875 * dist / self.config.speed, 1.875 * angle / self.config.turn_speed)
-        return _Segment(name, start, end, width, max(duration, 0.3))
+        """A straight segment from ``start`` to ``end``."""
+        return self._along(name, [start, end], [0.0, 1.0], width)
+
+    def _along(self, name: str, poses: list[Pose], turn: list[float], width: float) -> _Segment:
+        """One segment through ``poses`` (the hand turning as ``turn`` says, from the first
+        pose's rotation to the last's), corners rounded, timed so that neither the TCP's
+        speed nor the hand's turn rate passes its cruise value."""
+        cfg = self.config
+        path = _Path.through(poses, turn, cfg.blend)
+        cruise = max(
+            path.length / cfg.speed,
+            path.angle * path.turn_per_m * path.length / cfg.turn_speed,
+            0.15,
+        )
+        ramp = min(cfg.ramp_time, cruise)
+        return _Segment(name, poses[0], poses[-1], width, cruise + ramp, path=path, cruise=cruise)
 
     def _route(
-        self, name: str, start: Pose, end: Pose, width: float, base: BaseFrame
-    ) -> list[_Segment]:
-        """``start`` -> ``end`` through the via points of :func:`pam.robot.route.via_points`
-        (the hand turning evenly along the way), settling at the end only."""
+        self, name: str, tcp: Pose, end: Pose, width: float, base: BaseFrame, z: float | None = None
+    ) -> _Segment:
+        """``tcp`` -> ``end`` in one motion: first straight up to height ``z`` (m) when the TCP
+        is lower (clear of the objects standing on the way, the hand not turning), then
+        through the via points of :func:`pam.robot.route.via_points`, the hand turning evenly
+        along the way; settled at the end only."""
+        poses, turn = [tcp], [0.0]
+        if z is not None and tcp.position[2] < z - 0.01:
+            poses.append(Pose(np.array([*tcp.position[:2], z]), tcp.quat))
+            turn.append(0.0)
+        start = poses[-1]
         via = via_points(base, start.position, end.position)
-        n = len(via) + 1
-        poses = [
-            start,
-            *(
-                Pose.from_matrix(p, start.interpolate(end, k / n).rotation)
-                for k, p in enumerate(via, 1)
-            ),
-            end,
-        ]
-        segments = [self._move(name, a, b, width) for a, b in zip(poses, poses[1:], strict=False)]
-        for seg in segments[:-1]:
-            seg.settle = False
-        return segments
-
-    def _rise(self, name: str, tcp: Pose, z: float, width: float) -> tuple[Pose, list[_Segment]]:
-        """From ``tcp`` straight up to height ``z`` (m) if it is lower: the pose reached and
-        the segment (none when already that high; not settled, the motion goes on)."""
-        if tcp.position[2] >= z - 0.01:
-            return tcp, []
-        top = Pose(np.array([*tcp.position[:2], z]), tcp.quat)
-        seg = self._move(name, tcp, top, width)
-        seg.settle = False
-        return top, [seg]
+        points = [start.position, *via, end.position]
+        lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        done = np.cumsum(lengths) / max(float(lengths.sum()), 1e-9)
+        poses += [Pose(p, start.quat) for p in via] + [end]
+        turn += [float(f) for f in done]
+        return self._along(name, poses, turn, width)
 
     def _hold(self, name: str, pose: Pose, width: float, duration: float) -> _Segment:
         return _Segment(name, pose, pose, width, duration, settle=False)
@@ -379,7 +492,7 @@ class WithdrawSkill(PickPlaceSkill):
     forearm in the way (measured: a descent blocked by link 5 on the laptop, and joint-2
     torque reflexes after each recovery). From the home pose the OSC's nullspace returns
     the elbow to the home posture. The hand rises to the home height first, then goes
-    round the base's front (:func:`pam.robot.route.via_points`); phases are "rise" and
+    round the base's front (:func:`pam.robot.route.via_points`), in one motion named
     "home". ``task`` is unused (the withdraw serves no object)."""
 
     task: PickPlaceTask | None = None  # type: ignore[assignment]
@@ -388,9 +501,7 @@ class WithdrawSkill(PickPlaceSkill):
         base = BaseFrame.from_observation(obs["q"], tcp.position, tcp.rotation)
         home = Pose.from_matrix(*base.tcp_at(desc.Q_HOME))
         opened = desc.GRIPPER_MAX_WIDTH
-        start, rise = self._rise("rise", tcp, float(home.position[2]), opened)
-        self._segments = [*rise, *self._route("home", start, home, opened, base)]
-        self._segments[0].t0 = obs["time"]
+        self._segments = [self._route("home", tcp, home, opened, base, z=float(home.position[2]))]
         return None
 
     def _check_grasp(self, obs: Observation, tcp: Pose) -> str | None:
@@ -398,7 +509,3 @@ class WithdrawSkill(PickPlaceSkill):
 
     def _finish_placed(self, obs: Observation, t: float) -> Action:
         return self._finish(True, "", t)
-
-
-def _rotvec(a: Pose, b: Pose) -> np.ndarray:
-    return pin.log3(a.rotation.T @ b.rotation)

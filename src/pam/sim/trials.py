@@ -136,13 +136,17 @@ def skill_config_at(workspace: Workspace, grasp_z: float, task: PickPlaceTask) -
     (m, world): the same for the trials and for the executor on the bus.
 
     The OSC carries no payload model: a 0.5 kg box sags the TCP by ~7 mm at the desk's
-    reach, so a phase counts as reached within 15 mm (the regions are 10 cm wide). At the
-    default 0.3 m/s the elbow and the wrist exceed their 2.62 rad/s reflex near the shelf,
-    so the TCP cruises at 0.2 m/s and turns at 0.8 rad/s. Every carry runs at
-    :data:`CARRY_HEIGHT` (the lift is sized per task): lower, the elbow folds to its limit
-    when the wrist passes near the base at shoulder height; higher, the arm stretches to
-    its elbow singularity over the far side of the desk. It clears an open laptop lid.
-    At 0.2 m/s the longest task takes ~30 s, so the skill's timeout is 55 s.
+    reach, so a phase counts as reached within 15 mm (the regions are 10 cm wide). The TCP
+    cruises at 0.2 m/s and turns at 0.8 rad/s. Faster, the skill's speed override (which
+    slows a motion whose joints near their velocity limits) reacts too late near the
+    shelf: at 0.25 m/s, 2 of 10 T3 trials of Scenario A latched joint 3's 2.62 rad/s
+    velocity reflex; at 0.3 m/s, before the override, the elbow and the wrist did. Every
+    carry runs at :data:`CARRY_HEIGHT` (the lift is sized per task): lower, the elbow folds
+    to its limit when the wrist passes near the base at shoulder height; higher, the arm
+    stretches to its elbow singularity over the far side of the desk. It clears an open
+    laptop lid.
+    The longest task takes ~20 s (~30 s before the skill cruised between its speed-ups),
+    and the skill's timeout is 55 s.
     """
     top = max(grasp_z, task.region.centre[2] + task.half_extents[2])
     return SkillConfig(
@@ -151,7 +155,7 @@ def skill_config_at(workspace: Workspace, grasp_z: float, task: PickPlaceTask) -
         lift_height=max(0.08, DESK_TOP + CARRY_HEIGHT - top),
         speed=0.2,
         turn_speed=0.8,
-        timeout=55.0,  # the longest carry (the shelf to the far side of the desk) takes ~30 s
+        timeout=55.0,  # the longest carry (the shelf to the far side of the desk) takes ~20 s
     )
 
 
