@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from pam.executor.status import Phase, Refusal
@@ -93,3 +95,51 @@ def test_a_policy_that_cannot_tell_it_is_done_succeeds_once_the_object_rests_rel
     assert final.phase is Phase.SUCCEEDED, final
     assert scene.world.place_of("wet_wipe") == "trash"
     assert scene.controller.state().gripper_width > 0.05  # judged after the release, not before
+
+
+class _NoisyLabel:
+    """The tabletop's world, except that the tracker reports ``name`` at ``place`` once
+    the task runs (and, with ``shift``, that far away): a label flip or a real knock."""
+
+    def __init__(self, world, name: str, place: str, shift: float = 0.0) -> None:
+        self._world, self.name, self.place, self.shift = world, name, place, shift
+        self.flipped = False
+
+    def __getattr__(self, attr):
+        return getattr(self._world, attr)
+
+    def place_of(self, name: str) -> str:
+        if name == self.name and self.flipped:
+            return self.place
+        return self._world.place_of(name)
+
+    def pose_of(self, name: str):
+        pose = self._world.pose_of(name).copy()
+        if name == self.name and self.flipped:
+            pose[0] += self.shift
+        return pose
+
+
+@pytest.mark.parametrize(("shift", "succeeds"), [(0.0, True), (0.1, False)])
+def test_another_object_counts_as_disturbed_only_if_it_moved(shift, succeeds):
+    """Measured live: the notebook, lying still, was reported in storage for 1.1 s during a
+    cereal task, which then failed as 'disturbed other objects'."""
+    from pam.executor.executor import Executor
+    from pam.executor.interface import skill_factory
+
+    rig = make_local()
+    world = _NoisyLabel(rig.scene.world, "milk", "storage", shift)
+    local = Executor(rig.catalog, world, rig.scene.loop, skill_factory(rig.scene.skill_config()))
+    status = local.dispatch(T6)
+    deadline = time.monotonic() + 30
+    while local.status(status.task_id).progress < 0.1:  # running, past its first look
+        assert time.monotonic() < deadline
+        time.sleep(0.01)
+    world.flipped = True
+    final = local.wait(status.task_id, timeout=60)
+    if succeeds:
+        assert final.phase is Phase.SUCCEEDED, final
+    else:
+        assert final.phase is Phase.FAILED and "disturbed other objects: milk" in final.reason
+    local.close()
+    rig.scene.close()

@@ -18,6 +18,8 @@ import threading
 import uuid
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from pam.executor.interface import PolicyFactory, TaskExecutor, skill_factory
 from pam.executor.runtime import ArmRuntime
 from pam.executor.status import Phase, Refusal, TaskStatus, refused
@@ -31,6 +33,9 @@ log = logging.getLogger(__name__)
 __all__ = ["Executor", "ExecutorConfig", "PolicyFactory", "TaskExecutor", "skill_factory"]
 
 SETTLE_TICKS = 10  # 0.5 s at 20 Hz
+# m: another object whose place changed during a task was disturbed only if it also moved
+# this far (a tracker's pose noise is a few mm; a knocked object moves centimetres)
+DISTURB_DISTANCE = 0.02
 WITHDRAW_S = 8.0  # s of runtime clock the withdraw may take (about 3 s from anywhere)
 # Rough share of the skill's time spent before each phase ends, for ``progress``.
 _SKILL_PROGRESS = {
@@ -302,7 +307,9 @@ class Executor:
             return Phase.CANCELLED, ""
         self._update(job, Phase.RUNNING, 0.0)
         before = {
-            n: self.world.place_of(n) for n in self.world.object_names() if n != job.object_name
+            n: (self.world.place_of(n), self._position(n))
+            for n in self.world.object_names()
+            if n != job.object_name
         }
         policy, text = job.policy, job.status.action
         self.runtime.start(policy)
@@ -343,7 +350,28 @@ class Executor:
     def _placed(self, job: _Job) -> bool:
         return self.world.place_of(job.object_name) == job.place
 
-    def _judge(self, job: _Job, outcome: Outcome, before: dict[str, str]) -> tuple[Phase, str]:
+    def _position(self, name: str) -> np.ndarray | None:
+        try:
+            return np.asarray(self.world.pose_of(name), dtype=float)[:3]
+        except (KeyError, ValueError):
+            return None
+
+    def _disturbed(self, name: str, place: str, position: np.ndarray | None) -> bool:
+        """``name`` left ``place`` and moved: a place label that changed while the object
+        stayed where it was is the tracker's noise (measured: a notebook reported in storage
+        for 1.1 s, 0 mm from where it lay, failed a task that never came near it)."""
+        if self.world.place_of(name) == place:
+            return False
+        now = self._position(name)
+        return (
+            now is None
+            or position is None
+            or bool(np.linalg.norm(now - position) > DISTURB_DISTANCE)
+        )
+
+    def _judge(
+        self, job: _Job, outcome: Outcome, before: dict[str, tuple[str, np.ndarray | None]]
+    ) -> tuple[Phase, str]:
         if not outcome.success:
             return Phase.FAILED, outcome.reason
         place = self.world.place_of(job.object_name)
@@ -351,8 +379,8 @@ class Executor:
             return Phase.FAILED, f"the {job.object_name} ended at {place!r}, not {job.place!r}"
         moved = [
             f"{n} {p} -> {self.world.place_of(n)}"
-            for n, p in before.items()
-            if self.world.place_of(n) != p
+            for n, (p, position) in before.items()
+            if self._disturbed(n, p, position)
         ]
         if moved:
             return Phase.FAILED, f"disturbed other objects: {', '.join(moved)}"
