@@ -8,7 +8,7 @@ contact between the arm and the person). Prints the success rate, the failures b
 the contacts and the wall time. Targets (issue 13): >= 95% of accepted tasks succeed, 0
 contacts with the person, 0 tasks on held objects.
 
-    python bench/live_tasks.py [--arm physical|scripted] [--days 5] [--out DIR]
+    python bench/live_tasks.py [--arm physical|scripted] [--days 5] [--seed 0] [--out DIR]
 """
 
 from __future__ import annotations
@@ -38,11 +38,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arm", choices=("physical", "scripted"), default="physical")
     ap.add_argument("--days", type=int, default=5)
+    ap.add_argument("--seed", type=int, default=0, help="the days' seed (make demo's: 0)")
     ap.add_argument("--out", type=Path, help="keep the run here (default: a temporary folder)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
-        cfg = DemoConfig(out=out, days=args.days, arm=args.arm, rate=0.0, dashboard=False)
+        cfg = DemoConfig(
+            out=out, days=args.days, arm=args.arm, rate=0.0, dashboard=False, seed=args.seed
+        )
         t0 = time.monotonic()
         rows = run(cfg, echo=print)
         wall = time.monotonic() - t0
@@ -55,7 +58,7 @@ def main() -> None:
     contacts = {int(m[1]): m[2] for line in day_lines if (m := CONTACTS.match(line))}
     reflexes = [m.groups() for line in day_lines if (m := REFLEX.match(line))]
     late = sum(int(m[2]) for line in day_lines if (m := LATE.match(line)))
-    print(f"\n{args.arm} arm, {args.days} days of scenario_a in {wall:.0f} s "
+    print(f"\n{args.arm} arm, {args.days} days of scenario_a (seed {args.seed}) in {wall:.0f} s "
           f"({wall / max(1, args.days):.0f} s a day); mean F1 "
           f"{sum(r['f1'] for r in rows) / max(1, len(rows)):.2f}")  # fmt: skip
     n = len(ends)

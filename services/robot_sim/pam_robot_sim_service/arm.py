@@ -137,8 +137,8 @@ class BusArm:
         live, self.live = self.live, None
         if live is None:
             return f"robot_sim day {self.day} arm: not built"
-        touched = sorted(live.stats.person_contacts)
-        pairs = ", ".join(f"{a}/{b}" for a, b in touched) or "none"
+        touched = sorted(live.stats.person_contacts.items(), key=lambda kv: kv[1])
+        pairs = ", ".join(f"{a}/{b} (t={t:.1f}s)" for (a, b), t in touched) or "none"
         return (
             f"robot_sim day {self.day} arm: {len(self.reflexes)} reflexes latched, "
             f"{self.recoveries} recovered, {self.late_replies} late replies; "

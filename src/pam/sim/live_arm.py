@@ -67,11 +67,11 @@ END_WAIT_S = 30.0
 @dataclass
 class LiveArmStats:
     """Control periods whose physics ran and were skipped, and every (arm geom, mannequin
-    geom) pair that touched."""
+    geom) pair that touched, with the day's time (s) they first did."""
 
     periods_run: int = 0
     periods_skipped: int = 0
-    person_contacts: set[tuple[str, str]] = field(default_factory=set)
+    person_contacts: dict[tuple[str, str], float] = field(default_factory=dict)
 
 
 class LiveArm:
@@ -190,7 +190,8 @@ class LiveArm:
             if d.ncon and self._person[d.contact.geom[: d.ncon]].any():
                 pairs = d.contact.geom[: d.ncon]
                 for a, b in pairs[self._person[pairs].any(axis=1)]:
-                    self.stats.person_contacts.add((m.geom(a).name, m.geom(b).name))
+                    pair = (m.geom(a).name, m.geom(b).name)
+                    self.stats.person_contacts.setdefault(pair, round(self.sim.time, 2))
 
     def skill(self, name: str, location: str) -> PickPlaceSkill:
         """The embedded skill for putting ``name`` at a catalogue ``location`` (in-process
