@@ -12,6 +12,24 @@ from pam.bus.session import ZenohConfig, open_session
 from pam.memory.pg_local import LocalPostgres, PostgresUnavailable
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Files with a slow test first (those of tests/services/, which start whole stacks,
+    before the others), each in its usual order, then the rest.
+
+    ``make test`` runs two pytest-xdist workers with ``--dist loadfile``, which hands out
+    whole files in collection order. The slowest files came last alphabetically, so at the
+    end one worker ran a live stack alone while the other sat idle; started first, they
+    leave the short files to fill the end on both workers."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+
+    def rank(item: pytest.Item) -> int:
+        if item.path not in slow:
+            return 2
+        return 0 if item.path.parent.name == "services" else 1
+
+    items.sort(key=rank)  # stable: the order within each rank is kept
+
+
 @pytest.fixture(scope="session")
 def postgres() -> Iterator[LocalPostgres]:
     """One throwaway PostgreSQL cluster for the session (each test gets its own database)."""
