@@ -45,13 +45,13 @@ from scipy.spatial.transform import Rotation
 from pam.bus import keys
 from pam.bus.session import subscribe
 from pam.executor.bus_frames import BusFrames, FrameError
-from pam.executor.robot_sim import RobotSimWorld
+from pam.executor.robot_sim import RobotSimWorld, with_person
 from pam.executor.runtime import wanted_views
 from pam.executor.world import DESTINATION_PLACE
 from pam.memory.action import parse_action
 from pam.robot.policy import Observation, Outcome, Policy, observation
 from pam.robot.pose import Pose
-from pam.robot.skill import PickPlaceSkill, PickPlaceTask, PlaceRegion, SkillConfig
+from pam.robot.skill import PERSON_CLEARANCE, PickPlaceSkill, PickPlaceTask, PlaceRegion
 from pam.robot.wire import pose_from_proto, pose_to_proto
 from pam.sim.arm_scene import grasp_site, workspace
 from pam.sim.arm_world import free_region
@@ -134,12 +134,7 @@ class BusDeskWorld(RobotSimWorld):
         pose is its hand's). Positions, world, m."""
         with self._lock:
             objects = list(self._objects.values())
-        hand = perception_pb2.OBJECT_PLACE_HAND
-        return [
-            _centre(o)[:3]
-            for o in objects
-            if o.HasField("pose") and (o.place == hand or o.touched_by_person)
-        ]
+        return [_centre(o)[:3] for o in objects if o.HasField("pose") and with_person(o)]
 
     def half_extents(self, name: str) -> tuple[float, float, float]:
         return grasp_site(self.specs[name], "wipe" in name)[2].half_extents
@@ -153,10 +148,9 @@ class BusDeskWorld(RobotSimWorld):
         offset = self.pose_of(name)[:2] - centres[name][:2]
         lift = grasp_site(self.specs[name], "wipe" in name)[2].lift
         hands = [h[:2] for h in self.person_hands()]
-        clearance = SkillConfig().person_clearance
 
         def clear(spot: tuple[float, float], _z: float) -> bool:  # away from the hands
-            return all(np.linalg.norm(np.subtract(spot, h)) >= clearance for h in hands)
+            return all(np.linalg.norm(np.subtract(spot, h)) >= PERSON_CLEARANCE for h in hands)
 
         return free_region(
             self.layout, location, name, centres, (float(offset[0]), float(offset[1])), lift,

@@ -98,11 +98,7 @@ class RobotSimWorld:
 
     def person_contacts(self) -> frozenset[str]:
         with self._lock:
-            return frozenset(
-                n
-                for n, o in self._objects.items()
-                if o.touched_by_person or o.place == perception_pb2.OBJECT_PLACE_HAND
-            )
+            return frozenset(n for n, o in self._objects.items() if with_person(o))
 
     def destination(self, location: str, name: str) -> PlaceRegion | None:
         # robot_sim's arm knows its own areas; the region only has to exist here.
@@ -114,6 +110,11 @@ class RobotSimWorld:
 
     def close(self) -> None:
         self._sub.undeclare()
+
+
+def with_person(o: perception_pb2.ObjectState) -> bool:
+    """The person holds or touches the reported object."""
+    return o.touched_by_person or o.place == perception_pb2.OBJECT_PLACE_HAND
 
 
 class SimArmPolicy:

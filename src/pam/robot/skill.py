@@ -33,6 +33,8 @@ from pam.robot.safety import Workspace
 from pam.robot.wrist import WRIST_MARGIN, choose_yaw
 
 _DOWN = ("descend", "lower")  # the segments that go down to the desk
+# m: how far, horizontally, a hand of the person keeps a descent or a lowering waiting
+PERSON_CLEARANCE = 0.15
 HELD_REACH = 0.1  # m: farther from the TCP, an object is not in the hand (the grasp frame
 # sits up to a few cm below the TCP: the fingertips stay off the table)
 
@@ -85,7 +87,7 @@ class SkillConfig:
     slowest: float = 0.25
     # m: a descent or a lowering waits (the hand stops) while one of the person's hands
     # (``Observation.person_hands``) is this close, horizontally, to where it goes down
-    person_clearance: float = 0.15
+    person_clearance: float = PERSON_CLEARANCE
     settle_tolerance: float = 0.006  # m, how close the TCP must get before the next phase
     settle_timeout: float = 2.5  # s beyond a segment's planned duration
     close_time: float = 0.9  # s to close the gripper
@@ -247,9 +249,9 @@ class PickPlaceSkill:
             return self._finish(False, why, t)
         seg = self._segments[self._index]
         dt, self._t_last = t - self._t_last, t
-        rate = self._override(observation["dq"], dt) if seg.path is not None else 1.0
-        if seg.name in _DOWN and self._person_near(observation, seg.end):
-            rate = 0.0  # the hand stops where it is until the person's hand has gone
+        if seg.path is not None:
+            self._override(observation["dq"], dt)
+        rate = self._rate(seg, observation)
         seg.clock += rate * dt
         if seg.clock >= seg.duration:
             reached = np.linalg.norm(tcp.position - seg.end.position) < self.config.settle_tolerance
@@ -260,14 +262,22 @@ class PickPlaceSkill:
                 if self._index == len(self._segments):
                     return self._finish_placed(observation, t)
                 seg = self._segments[self._index]
-                rate = self._speed if seg.path is not None else 1.0
-                if seg.name in _DOWN and self._person_near(observation, seg.end):
-                    rate = 0.0
+                rate = self._rate(seg, observation)
             elif seg.clock > seg.duration + self.config.settle_timeout:
                 return self._finish(False, f"timeout: TCP did not reach the {seg.name} pose", t)
         self.phase = seg.name
         self._last = Action(seg.pose(seg.clock + rate * self.config.control_period), seg.width)
         return self._last
+
+    def _rate(self, seg: _Segment, obs: Observation) -> float:
+        """How fast ``seg``'s clock runs: holds (grip changes) in real time, motions at the
+        speed override's factor, and not at all while a descent or a lowering waits for a
+        hand of the person to leave (the hand stops where it is)."""
+        if seg.path is None:
+            return 1.0
+        if seg.name in _DOWN and self._person_near(obs, seg.end):
+            return 0.0
+        return self._speed
 
     def _person_near(self, obs: Observation, end: Pose) -> bool:
         """A hand of the person near (:attr:`SkillConfig.person_clearance`) where the
@@ -277,16 +287,15 @@ class PickPlaceSkill:
                 return True
         return False
 
-    def _override(self, dq: np.ndarray, dt: float) -> float:
-        """The speed factor for this tick, from how near the fastest joint is to its limit:
-        it falls within 0.15 s and recovers over one ramp time."""
+    def _override(self, dq: np.ndarray, dt: float) -> None:
+        """Update the speed factor for this tick from how near the fastest joint is to its
+        limit: it falls within 0.15 s and recovers over one ramp time."""
         cfg = self.config
         ratio = float(np.max(np.abs(dq) / desc.DQ_LIMIT))
         band = (ratio - cfg.slow_from) / (cfg.slow_at - cfg.slow_from)
         wanted = float(np.clip(1.0 - band * (1.0 - cfg.slowest), cfg.slowest, 1.0))
         up, down = dt / max(cfg.ramp_time, 0.05), dt / 0.15
         self._speed = float(np.clip(wanted, self._speed - down, self._speed + up))
-        return self._speed
 
     # --- planning -------------------------------------------------------------------------
     def _plan(self, obs: Observation, tcp: Pose) -> str | None:
