@@ -602,3 +602,109 @@ def test_a_posture_the_tracker_did_not_see_change_is_no_cue(tmp_path):
     work = _Day(EmbeddedReflector("fsm", knitting.catalog), obs)
     assert work._posture_unseen(bogus)
     assert not work._posture_unseen(sat)
+
+
+# A painting session written for this test: the palette is worked on after the brushes; on
+# some days the person also busies themselves with it as they arrive, before sitting down.
+PAINTING = """
+format: pam.routine/v1
+name: painting_test
+description: Painting at the desk.
+catalog:
+  name: painting_test
+  tasks:
+    - {id: P1, action: Pick up the brushes and place it next to the person.}
+    - {id: P2, action: Pick up the brushes and place it in the designated storage area.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: brushes, start: storage, shape: box, size: [0.06, 0.12, 0.02], color: [0.6, 0.3, 0.1], at: [-0.3, 0.2]}
+  - {name: palette, start: hand, shape: box, size: [0.08, 0.12, 0.01], color: [0.9, 0.9, 0.8], at: [0.1, 0.05]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, carrying: [palette], duration: 4}
+      - {id: place_palette, do: place, object: palette, duration: 2}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 8, activity: sitting still}
+  - name: painting
+    steps:
+      - {id: fetch_brushes, do: fetch_from_storage, object: brushes, duration: 6}
+      - {id: paint, do: use, object: brushes, duration: 25}
+      - {id: mix, do: use, object: palette, duration: 20}
+      - {id: put_back_brushes, do: put_back, object: brushes, duration: 5}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  P1: {from: {kind: sit_down}}
+  P2: {from: {kind: use, object: palette, at: start}}
+variants:
+  day1: {description: The palette is only mixed on.}
+  fiddle:
+    description: The person arranges the palette as they arrive.
+    insert:
+      - {after: place_palette, step: {id: arrange, do: use, object: palette, duration: 6}}
+days: [day1]
+"""
+
+
+def test_an_activity_seen_first_in_another_context_gets_its_own_state(tmp_path):
+    """The palette, mixed on after the brushes in the memory, is arranged on arriving one day:
+    that is another state, not the known palette phase now also entered from arriving (which
+    would merge the two and lose the brushes' rule of the arriving phase); the brushes' rule
+    goes into the new state, so the next such day still gets the brushes on sitting down. And
+    walking up with the palette in hand is no skip into the palette's phase."""
+    from pam.eval.runner import replay_day
+    from pam.predictor.embedded import EmbeddedPredictor
+
+    path = tmp_path / "painting_test.yaml"
+    path.write_text(PAINTING.replace("days: [day1]", "days: [day1, fiddle, fiddle]"))
+    painting = load_routine(path)
+    days = []
+    for d in (1, 2, 3):
+        generate_day(painting, d, 4, tmp_path)
+        days.append(load_day(tmp_path / f"day_{d:02d}", check_frames=False))
+    reflector = EmbeddedReflector("fsm", painting.catalog)
+    memory = reflector.reflect(days[0].observation(), None).memory
+    assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]
+    bring = painting.catalog.index_of("Pick up the brushes and place it next to the person.")
+    for day in days[1:]:
+        run = replay_day(EmbeddedPredictor(painting.catalog, memory), day)
+        seen = day.observation(robot=run.dispatches(day), replayed=True)
+        memory = reflector.reflect(seen, memory).memory
+        arrival = [t.to for t in memory.state("arriving").next]
+        assert "with_palette" not in arrival, arrival
+        assert "with_palette_after_arriving" in arrival, arrival
+        assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]
+        homes = {ph for ph, r in memory.iter_rules() if r.action == painting.catalog[bring].action}
+        assert "with_palette_after_arriving" in homes, homes
+    # The next day the person arranges the palette again, and gets the brushes.
+    (occ,) = [o for o in days[2].truth.occurrences if o.task_index == bring]
+    fired = [t for t, k in zip(run.times, run.pred, strict=True) if k == bring]
+    assert any(occ.appropriate_from <= t <= occ.deadline for t in fired), fired
+
+
+def test_walking_up_with_an_object_skips_no_phase(tmp_path):
+    """The person walks up to the desk with the palette in hand: the tracker stays in the
+    arriving phase (an event that says where the person is does not stand for the missed
+    entry of the palette's phase, after the brushes), until the palette is really in use."""
+    from pam.predictor.embedded import EmbeddedPredictor
+    from pam.predictor.replay import DayFeed
+
+    path = tmp_path / "painting_test.yaml"
+    path.write_text(PAINTING)
+    painting = load_routine(path)
+    generate_day(painting, 1, 4, tmp_path)
+    day = load_day(tmp_path / "day_01", check_frames=False)
+    memory = EmbeddedReflector("fsm", painting.catalog).reflect(day.observation(), None).memory
+    walked_up = next(e for e in day.events if e.kind == "enter")
+    assert "palette" in walked_up.caption
+    put_down = next(a.t_start for a in day.truth.actions if a.kind == "place")
+    predictor = EmbeddedPredictor(painting.catalog, memory)
+    feed = DayFeed(day)
+    for t in feed:
+        if t >= put_down:
+            break
+        predictor.predict(feed.inputs.window(t))
+        assert predictor.state == "arriving", (t, predictor.state)

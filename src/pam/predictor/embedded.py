@@ -7,8 +7,9 @@ memory semantics as the prompts:
 - FSM memory: it tracks the phase through the transitions: an event matching a
   transition's ``on`` out of the current phase moves it on; one matching a transition out
   of a phase the current one leads to moves there (the transition into that phase was
-  missed), unless the event is also like one that enters the current phase. A match of a
-  transition further away never moves it: phases that recur in other contexts share their
+  missed), unless the event is also like one that enters the current phase, or only says
+  where the person is (arriving, sitting down: no sign of what they are busy with). A match
+  of a transition further away never moves it: phases that recur in other contexts share their
   entry cues. The rules of the current phase fire on an ordinary match, and so do those
   of the phases it leads to (a phase's first cue may be seen before its entry is) and of
   the phase just left, for the events up to the one that left it; rules of other phases
@@ -52,8 +53,8 @@ from pam.memory.catalog import NO_ACT, TaskCatalog
 from pam.memory.model import FsmMemory, ListMemory, Memory, Rule, split_clauses
 from pam.perception import Observation, SceneEvent
 from pam.perception.timeline import SETTLE_S, SIGNATURE_AFTER_S, SIGNATURE_BEFORE_S, Timeline
-from pam.predictor.cues import Vocabulary, profile_event, profile_text
-from pam.predictor.matcher import DEFAULT_THRESHOLD, TriggerMatcher
+from pam.predictor.cues import CueProfile, Vocabulary, profile_event, profile_text
+from pam.predictor.matcher import DEFAULT_THRESHOLD, VETOED, TriggerMatcher
 from pam.predictor.prediction import Prediction
 from pam.predictor.safety import destination
 from pam.predictor.window import WINDOW_S
@@ -67,6 +68,8 @@ HOLD_SLACK_S = 3.0
 HOLD_MAX_S = 60.0
 # Event classes in which the person does a task's move themselves.
 _DOING = frozenset({"take", "store", "trash"})
+# Event classes that say where the person is, not what they are busy with.
+_WHEREABOUTS = frozenset({"arrive", "sit", "stand", "leave"})
 
 
 def hold_span(rule: Rule) -> float:
@@ -265,7 +268,11 @@ class EmbeddedPredictor:
             matches = self._matcher.match_transitions([event], self._sigs([event]))
             moved = self._move(
                 [
-                    (src, tr.to, m.score)
+                    (
+                        src,
+                        tr.to,
+                        m.score if src == self._state or self._may_skip_on(tr.on, prof) else VETOED,
+                    )
                     for (src, _, tr), m in zip(self._matcher.transitions, matches, strict=True)
                 ],
                 may_skip=not self._continues_phase(objects),
@@ -276,6 +283,15 @@ class EmbeddedPredictor:
                 self._phase_objects = set()
             else:
                 self._phase_objects |= objects
+
+    def _may_skip_on(self, cue: str, event: CueProfile) -> bool:
+        """Whether ``event`` may stand for the missed entry cue ``cue`` of a phase further on.
+        Not an event that only says where the person is (arriving, sitting down, getting up,
+        leaving: ``_WHEREABOUTS``), unless the cue says so too: walking up to the desk with
+        the palette in hand is no sign that the person, who was to use the brushes first, is
+        now using the palette."""
+        said = event.groups & _WHEREABOUTS
+        return not said or bool(self._matcher.cue_profile(cue).groups & said)
 
     def _continues_phase(self, objects: set[str]) -> bool:
         """Whether an event about ``objects`` goes on with the current phase: one of them is

@@ -11,7 +11,10 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    followed is the same state (a loop); one that recurs in another context (after another
    phase) is another state, so the same cue can call for different help in each. Where
    the prior memory already goes from the phase before to a state of the object, the
-   phase is that state, whatever the day's first context was.
+   phase is that state, whatever the day's first context was; and where the prior enters
+   the object's state only after another activity that today comes before the object
+   later on, the day's first activity with it is another context (``_name_taken``: the
+   bowl carried in on arriving is not the bowl eaten from after the milk).
    A transition fires on the event perceived as the next phase began.
 2. **Take-over opportunities**: every move of the person's that a catalogue task could
    have done for them, read from the tracker: an object taken out of storage (bring it),
@@ -42,7 +45,9 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    because it did not occur. In the FSM memory, a rule that was asked for in time but
    whose task the person did only after going through another phase (the routine
    changed: a new activity now comes between the cue and the person's own move) moves
-   from the phase it fired in to today's cue in the new phase (``_Day._recue``).
+   from the phase it fired in to today's cue in the new phase (``_Day._recue``); a rule
+   that fired in time on a cue that today came in a phase the memory did not have is
+   copied into it (``_Day._into_new_phase``).
 5. **Feedback**: the text is cut into sentences (at . ! ? ; and line breaks). A sentence
    that asks the robot to stop doing something (``_STOP``: don't, do not, never, stop, no
    longer, no need, not, or leave ... alone) and names the object of a catalogue task (by
@@ -133,10 +138,11 @@ def phase_id(name: str) -> str:
     return f"with_{words}" if words else "busy"
 
 
-def context_id(name: str, before: str, first_before: str) -> str:
+def context_id(name: str, before: str, first_before: str | None) -> str:
     """The state id of an activity with ``name`` that follows ``before`` (an object or
     'arriving'): 'with_<name>' where it follows what its first occurrence followed, else
-    'with_<name>_after_<before>'."""
+    'with_<name>_after_<before>' (always, for ``first_before`` None: the plain name is
+    another context's)."""
     pid = phase_id(name)
     if before == first_before:
         return pid
@@ -377,13 +383,18 @@ class _Day:
         context does not give the first name to the second)."""
         out = [Phase("arriving", 0.0, None)]
         known = _entered(prior)  # (state, object's phase id) -> the state it goes to
-        first_after: dict[str, str] = {}  # object -> what its first activity followed
-        for act in self.timeline.activities():
+        came_from = _came_from(prior)  # state -> the activities it is entered after
+        first_after: dict[str, str | None] = {}  # object -> what its first activity followed
+        acts = self.timeline.activities()
+        for i, act in enumerate(acts):
             if act.name == out[-1].obj:
                 continue
             before = out[-1].obj or out[-1].phase
-            first = first_after.setdefault(act.name, before)
             pid = known.get((out[-1].phase, phase_id(act.name)))
+            if act.name not in first_after:
+                taken = pid is None and _name_taken(acts, i, before, came_from)
+                first_after[act.name] = None if taken else before
+            first = first_after[act.name]
             if pid is None:
                 pid = context_id(act.name, before, first)
             event = self._announcing(act.start, act.name, BEGIN)
@@ -428,6 +439,9 @@ class _Day:
     def reflect(self, prior: Memory | None) -> Memory:
         phases = self.phases(prior) if self.kind == "fsm" else [Phase("arriving", 0.0, None)]
         rules = self._rules_by_phase(prior, phases)
+        known = set(rules)  # the phases the prior memory has rules or a state for
+        if isinstance(prior, FsmMemory):
+            known |= set(prior.state_ids)
         for opp in self.opportunities():
             tid = self.catalog[opp.task].id
             cands = self.preferred(opp, phases)
@@ -450,6 +464,7 @@ class _Day:
             if self._fired_in_time(opp):
                 if self.kind == "fsm":
                     self._recue(rules, existing, cands, phases, action, opp)
+                    self._into_new_phase(rules, known, existing, cands, phases, action, opp)
                 continue
             self._broaden(rules, existing, cands, phases, action, opp)
         self._remove_undone(phases, rules)
@@ -512,6 +527,22 @@ class _Day:
         rules[was] = kept
         rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
         self.notes.append(f"move {self.catalog[opp.task].id} from {was} to {ph} on '{cue.caption}'")
+
+    def _into_new_phase(self, rules, known, existing, cands, phases, action, opp) -> None:
+        """A rule fired in time on a cue that today came in a phase the memory did not have
+        (an activity seen for the first time, as the bowl put down on arriving): the rule
+        is copied there, on today's cue, so that a day that goes through that phase again
+        still gets the help."""
+        cue = next((c for c in cands if any(self._covers(r, c) for _, r in existing)), None)
+        if cue is None:
+            return
+        ph = phase_at(phases, cue.t)
+        if ph in known or any(
+            self.catalog.index_of(r.action) == opp.task for r in rules.get(ph, [])
+        ):
+            return
+        rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
+        self.notes.append(f"copy {self.catalog[opp.task].id} into the new {ph} on '{cue.caption}'")
 
     def _broaden(self, rules, existing, cands, phases, action, opp) -> None:
         tid = self.catalog[opp.task].id
@@ -661,6 +692,36 @@ def _entered(prior: Memory | None) -> dict[tuple[str, str], str]:
     return out
 
 
+def _name_taken(acts, i: int, before: str, came_from: dict[str, set[str]]) -> bool:
+    """Whether the plain state name of ``acts[i]``, the object's first activity of the day
+    (after ``before``), belongs to another context: the prior memory enters that state only
+    after other activities, and the object's activity comes back later today after one of
+    them (that later one is the known state; this one is new, as the bowl carried in at
+    arrival is not the bowl eaten from after the milk)."""
+    name = acts[i].name
+    known = came_from.get(phase_id(name), set())
+    if not known or _base(before) in known:
+        return False
+    later = {_base(acts[j - 1].name) for j in range(i + 1, len(acts)) if acts[j].name == name}
+    return bool(later & known)
+
+
+def _base(activity: str) -> str:
+    """'milk' for the activity or state 'milk', 'with_milk' or 'with_milk_after_x'."""
+    return phase_id(activity.split("_after_")[0].removeprefix("with_")).removeprefix("with_")
+
+
+def _came_from(prior: Memory | None) -> dict[str, set[str]]:
+    """State id -> what ``prior`` enters it after: the source states, as the activity each
+    is busy with ('milk' for 'with_milk' and 'with_milk_after_x', 'arriving')."""
+    out: dict[str, set[str]] = {}
+    if isinstance(prior, FsmMemory):
+        for st in prior.states:
+            for t in st.next:
+                out.setdefault(t.to, set()).add(_base(st.id))
+    return out
+
+
 def _describe(p: Phase) -> str:
     if p.phase == "arriving":
         return "The person arrives and settles at the desk."
@@ -669,4 +730,6 @@ def _describe(p: Phase) -> str:
     busy = f"The person is busy with the {p.obj.replace('_', ' ')}"
     if not p.after:
         return busy + "."
+    if p.after == "arriving":
+        return f"{busy} as they arrive."
     return f"{busy} again, after the {p.after.replace('_', ' ')}."
