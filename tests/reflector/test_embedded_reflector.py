@@ -645,6 +645,11 @@ variants:
     description: The person arranges the palette as they arrive.
     insert:
       - {after: place_palette, step: {id: arrange, do: use, object: palette, duration: 6}}
+  arrange_only:
+    description: The person arranges the palette as they arrive, and mixes nothing.
+    insert:
+      - {after: place_palette, step: {id: arrange, do: use, object: palette, duration: 6}}
+    remove: [mix]
 days: [day1]
 """
 
@@ -708,3 +713,21 @@ def test_walking_up_with_an_object_skips_no_phase(tmp_path):
             break
         predictor.predict(feed.inputs.window(t))
         assert predictor.state == "arriving", (t, predictor.state)
+
+
+def test_an_activity_in_another_context_alone_that_day_is_still_another_state(tmp_path):
+    """A day on which the palette is only arranged on arriving (never mixed on after the
+    brushes): it follows another activity and leads to another than the known palette
+    phase, so it is another state; the known one keeps its place after the brushes."""
+    path = tmp_path / "painting_test.yaml"
+    path.write_text(PAINTING.replace("days: [day1]", "days: [day1, arrange_only]"))
+    painting = load_routine(path)
+    reflector = EmbeddedReflector("fsm", painting.catalog)
+    memory = None
+    for d in (1, 2):
+        generate_day(painting, d, 4, tmp_path)
+        obs = load_day(tmp_path / f"day_{d:02d}", check_frames=False).observation()
+        memory = reflector.reflect(obs, memory).memory
+    arrival = [t.to for t in memory.state("arriving").next]
+    assert "with_palette" not in arrival and "with_palette_after_arriving" in arrival, arrival
+    assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]

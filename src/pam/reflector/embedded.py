@@ -383,7 +383,7 @@ class _Day:
         context does not give the first name to the second)."""
         out = [Phase("arriving", 0.0, None)]
         known = _entered(prior)  # (state, object's phase id) -> the state it goes to
-        came_from = _came_from(prior)  # state -> the activities it is entered after
+        came_from, goes_to = _came_from(prior), _goes_to(prior)  # state -> activities
         first_after: dict[str, str | None] = {}  # object -> what its first activity followed
         acts = self.timeline.activities()
         for i, act in enumerate(acts):
@@ -392,7 +392,7 @@ class _Day:
             before = out[-1].obj or out[-1].phase
             pid = known.get((out[-1].phase, phase_id(act.name)))
             if act.name not in first_after:
-                taken = pid is None and _name_taken(acts, i, before, came_from)
+                taken = pid is None and _name_taken(acts, i, before, came_from, goes_to)
                 first_after[act.name] = None if taken else before
             first = first_after[act.name]
             if pid is None:
@@ -692,18 +692,25 @@ def _entered(prior: Memory | None) -> dict[tuple[str, str], str]:
     return out
 
 
-def _name_taken(acts, i: int, before: str, came_from: dict[str, set[str]]) -> bool:
+def _name_taken(acts, i: int, before: str, came_from, goes_to) -> bool:
     """Whether the plain state name of ``acts[i]``, the object's first activity of the day
-    (after ``before``), belongs to another context: the prior memory enters that state only
-    after other activities, and the object's activity comes back later today after one of
-    them (that later one is the known state; this one is new, as the bowl carried in at
-    arrival is not the bowl eaten from after the milk)."""
+    (after ``before``), belongs to another context. Only where the prior memory enters that
+    state after other activities than ``before``; then it does if the object's activity
+    comes back later today after one of those (that later one is the known state: the bowl
+    carried in on arriving is not the bowl eaten from after the milk), or if what follows
+    it today is not what follows the known state either (the notebook closed before
+    leaving is not the one opened before the pencil case). A new activity inserted before
+    a known one (a routine change) keeps the known one's name: what follows it is the same."""
     name = acts[i].name
     known = came_from.get(phase_id(name), set())
     if not known or _base(before) in known:
         return False
     later = {_base(acts[j - 1].name) for j in range(i + 1, len(acts)) if acts[j].name == name}
-    return bool(later & known)
+    if later & known:
+        return True
+    nxt = next((a.name for a in acts[i + 1 :] if a.name != name), "leaving")
+    then = goes_to.get(phase_id(name), set())
+    return bool(then) and _base(nxt) not in then
 
 
 def _base(activity: str) -> str:
@@ -719,6 +726,15 @@ def _came_from(prior: Memory | None) -> dict[str, set[str]]:
         for st in prior.states:
             for t in st.next:
                 out.setdefault(t.to, set()).add(_base(st.id))
+    return out
+
+
+def _goes_to(prior: Memory | None) -> dict[str, set[str]]:
+    """State id -> what ``prior`` goes on to from it: the target states' activities."""
+    out: dict[str, set[str]] = {}
+    if isinstance(prior, FsmMemory):
+        for st in prior.states:
+            out[st.id] = {_base(t.to) for t in st.next}
     return out
 
 
