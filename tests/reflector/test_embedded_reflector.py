@@ -731,3 +731,76 @@ def test_an_activity_in_another_context_alone_that_day_is_still_another_state(tm
     arrival = [t.to for t in memory.state("arriving").next]
     assert "with_palette" not in arrival and "with_palette_after_arriving" in arrival, arrival
     assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]
+
+
+# Sketching, written for this test: the sketchbook is opened and drawn in at once (two
+# reports of one moment) some seconds before the person fetches the pencils.
+SKETCHING = """
+format: pam.routine/v1
+name: sketching_test
+description: Sketching at the desk.
+catalog:
+  name: sketching_test
+  tasks:
+    - {id: Q1, action: Pick up the pencils and place it next to the person.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: pencils, start: storage, shape: box, size: [0.05, 0.12, 0.02], color: [0.2, 0.6, 0.3], at: [-0.3, 0.2]}
+  - {name: sketchbook, start: near_person, shape: box, size: [0.10, 0.14, 0.01], color: [0.9, 0.9, 0.7], state: closed, at: [0.1, 0.05]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 6, activity: sitting still}
+  - name: sketching
+    steps:
+      - {id: open_book, do: open, object: sketchbook, duration: 2}
+      - {id: sketch, do: use, object: sketchbook, duration: 10}
+      - {id: fetch_pencils, do: fetch_from_storage, object: pencils, duration: 6}
+      - {id: draw, do: use, object: pencils, duration: 20}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  Q1: {from: {kind: open, object: sketchbook}}
+variants:
+  day1: {description: The only day.}
+days: [day1, day1]
+"""
+
+
+def test_cues_reported_at_one_moment_are_alternatives(tmp_path):
+    """The sketchbook is opened and drawn in: two reports of one moment. The rule that brings
+    the pencils holds both, so a day on which the opening is not reported still gets the
+    help."""
+    from dataclasses import replace as copy_with
+
+    from pam.eval.runner import replay_day
+    from pam.predictor.embedded import EmbeddedPredictor
+    from pam.reflector.embedded import CO_REPORT_S
+
+    path = tmp_path / "sketching_test.yaml"
+    path.write_text(SKETCHING)
+    sketching = load_routine(path)
+    days = []
+    for d in (1, 2):
+        generate_day(sketching, d, 4, tmp_path)
+        days.append(load_day(tmp_path / f"day_{d:02d}", check_frames=False))
+    reflector = EmbeddedReflector("fsm", sketching.catalog)
+    memory = reflector.reflect(days[0].observation(), None).memory
+    (rule,) = [r for _, r in memory.iter_rules()]
+    assert len(rule.clauses) >= 2, rule.trigger
+    starts = [p.t_start_s for p in rule.meta.provenance]
+    assert max(starts) - min(starts) <= CO_REPORT_S, starts
+    # Day 2 without the report of the opening: the other report of that moment fires it.
+    assert "open" in rule.clauses[0]
+    day2 = days[1]
+    (occ,) = day2.truth.occurrences
+    missed = [e.caption for e in day2.events if e.kind == "open"]
+    assert missed
+    day2 = copy_with(day2, events=tuple(e for e in day2.events if e.kind != "open"))
+    run = replay_day(EmbeddedPredictor(sketching.catalog, memory), day2)
+    fired = [t for t, k in zip(run.times, run.pred, strict=True) if k == occ.task_index]
+    assert any(occ.appropriate_from <= t <= occ.deadline for t in fired), (missed, fired)

@@ -93,6 +93,8 @@ MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almo
 # A cue must come this long before the person's own move for the robot to be of help (about
 # one pick-and-place of the embedded skill); later ones are written only when none is earlier.
 ROBOT_LEAD_S = 5.0
+# Two reports this close together are of one moment (the laptop opened and worked on).
+CO_REPORT_S = 1.5
 UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
 # A sentence of feedback that asks the robot to stop doing something (’ as typed on phones).
 _STOP = re.compile(
@@ -458,13 +460,17 @@ class _Day:
             if not existing:
                 cue = cands[0]
                 ph = phase_at(phases, cue.t) if self.kind == "fsm" else None
-                rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
-                self.notes.append(f"add {tid} on '{cue.caption}' in {ph}")
+                rule = self._with_co_reported(
+                    self._new_rule(cue, action, opp.end), cue, cands, opp, phases
+                )
+                rules.setdefault(ph, []).append(rule)
+                self.notes.append(f"add {tid} on '{rule.trigger}' in {ph}")
                 continue
             if self._fired_in_time(opp):
                 if self.kind == "fsm":
                     self._recue(rules, existing, cands, phases, action, opp)
                     self._into_new_phase(rules, known, existing, cands, phases, action, opp)
+                self._keep_alternatives(rules, cands, phases, opp)
                 continue
             self._broaden(rules, existing, cands, phases, action, opp)
         self._remove_undone(phases, rules)
@@ -527,6 +533,43 @@ class _Day:
         rules[was] = kept
         rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
         self.notes.append(f"move {self.catalog[opp.task].id} from {was} to {ph} on '{cue.caption}'")
+
+    def _with_co_reported(self, rule: Rule, cue: SceneEvent, cands, opp, phases) -> Rule:
+        """``rule`` with the other valid cues reported about the same moment as ``cue`` (within
+        ``CO_REPORT_S``, in the same phase) as alternatives, so that a day on which one of
+        the reports is missed still gets the help: the laptop 'opened' and 'worked on' at
+        once. To put something away or throw it out, only reports about that object, and
+        only reliable ones (``_reliable``: nothing like it was seen while the person still
+        had use for the object)."""
+        ph = phase_at(phases, cue.t)
+        storing = self.catalog[opp.task].location != BRING
+        key = self.vocab.key(opp.obj)
+        for c in cands:
+            if c is cue or abs(c.t - cue.t) > CO_REPORT_S or phase_at(phases, c.t) != ph:
+                continue
+            if len(rule.clauses) >= MAX_CLAUSES or self._covers(rule, c):
+                continue
+            if storing and not (key in self.profile(c).objects and self._reliable(c, opp, phases)):
+                continue
+            meta = rule.meta or RuleMeta()
+            prov = self._provenance(c, opp.end)
+            rule = replace(
+                rule.with_clause(c.caption), meta=replace(meta, provenance=(*meta.provenance, prov))
+            )
+            self.notes.append(f"alternative for {self.catalog[opp.task].id}: '{c.caption}'")
+        return rule
+
+    def _keep_alternatives(self, rules, cands, phases, opp) -> None:
+        """A rule fired in time on a cue seen today: the valid cues reported with that one
+        join it as alternatives (``_with_co_reported``)."""
+        for ph, rs in rules.items():
+            for k, rule in enumerate(rs):
+                if self.catalog.index_of(rule.action) != opp.task:
+                    continue
+                cue = next((c for c in cands if self._covers(rule, c)), None)
+                if cue is None or (self.kind == "fsm" and phase_at(phases, cue.t) != ph):
+                    continue
+                rs[k] = self._with_co_reported(rule, cue, cands, opp, phases)
 
     def _into_new_phase(self, rules, known, existing, cands, phases, action, opp) -> None:
         """A rule fired in time on a cue that today came in a phase the memory did not have
