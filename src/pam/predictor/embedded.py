@@ -7,8 +7,9 @@ memory semantics as the prompts:
 - FSM memory: it tracks the phase through the transitions: an event matching a
   transition's ``on`` out of the current phase moves it on; one matching a transition out
   of a phase the current one leads to moves there (the transition into that phase was
-  missed), unless the event is also like one that enters the current phase, or only says
-  where the person is (arriving, sitting down: no sign of what they are busy with). A match
+  missed), unless the event is also like one that enters the current phase, or begins
+  nothing (arriving, sitting down, letting go of something: no sign of what the person is
+  now busy with). A match
   of a transition further away never moves it: phases that recur in other contexts share their
   entry cues. The rules of the current phase fire on an ordinary match, and so do those
   of the phases it leads to (a phase's first cue may be seen before its entry is) and of
@@ -68,8 +69,8 @@ HOLD_SLACK_S = 3.0
 HOLD_MAX_S = 60.0
 # Event classes in which the person does a task's move themselves.
 _DOING = frozenset({"take", "store", "trash"})
-# Event classes that say where the person is, not what they are busy with.
-_WHEREABOUTS = frozenset({"arrive", "sit", "stand", "leave"})
+# Event classes that begin no activity: where the person is, and letting go of something.
+_NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
 
 
 def hold_span(rule: Rule) -> float:
@@ -286,11 +287,11 @@ class EmbeddedPredictor:
 
     def _may_skip_on(self, cue: str, event: CueProfile) -> bool:
         """Whether ``event`` may stand for the missed entry cue ``cue`` of a phase further on.
-        Not an event that only says where the person is (arriving, sitting down, getting up,
-        leaving: ``_WHEREABOUTS``), unless the cue says so too: walking up to the desk with
-        the palette in hand is no sign that the person, who was to use the brushes first, is
-        now using the palette."""
-        said = event.groups & _WHEREABOUTS
+        Not an event that begins nothing (``_NO_ENTRY``): one that only says where the
+        person is (arriving, sitting down, getting up, leaving) or that they let go of
+        something, unless the cue says so too: walking up with the palette and putting it
+        down is no sign that the person, who was to use the brushes first, now uses it."""
+        said = event.groups & _NO_ENTRY
         return not said or bool(self._matcher.cue_profile(cue).groups & said)
 
     def _continues_phase(self, objects: set[str]) -> bool:
