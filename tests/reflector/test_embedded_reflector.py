@@ -4,6 +4,7 @@ The tests read each day's truth (the action log) to check the memory against wha
 happened; the reflector itself is only ever given ``Day.observation()``.
 """
 
+import re
 from dataclasses import replace
 
 import pytest
@@ -479,17 +480,24 @@ days: [day1]
 """
 
 
-def knitting_days(tmp_path, seed, days=("day1",)):
-    """The knitting routine's days, generated with ``seed``: (the routine, its loaded days)."""
-    path = tmp_path / "knitting_test.yaml"
-    path.write_text(KNITTING.replace("days: [day1]", f"days: [{', '.join(days)}]"))
-    knitting = load_routine(path)
+def written_days(tmp_path, text, seed, days=("day1",)):
+    """The days ``days`` (variant names) of a routine written for a test (its ``text``, whose
+    last line is 'days: [day1]'), generated with ``seed``: (the routine, its loaded days)."""
+    name = re.search(r"^name: (\S+)", text, re.MULTILINE).group(1)
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text.replace("days: [day1]", f"days: [{', '.join(days)}]"))
+    routine = load_routine(path)
     for d in range(1, len(days) + 1):
-        generate_day(knitting, d, seed, tmp_path)
+        generate_day(routine, d, seed, tmp_path)
     loaded = [
         load_day(tmp_path / f"day_{d:02d}", check_frames=False) for d in range(1, len(days) + 1)
     ]
-    return knitting, loaded
+    return routine, loaded
+
+
+def knitting_days(tmp_path, seed, days=("day1",)):
+    """The knitting routine's days, generated with ``seed``: (the routine, its loaded days)."""
+    return written_days(tmp_path, KNITTING, seed, days)
 
 
 @pytest.mark.parametrize("kind", ["fsm", "list"])
@@ -663,13 +671,7 @@ def test_an_activity_seen_first_in_another_context_gets_its_own_state(tmp_path):
     from pam.eval.runner import replay_day
     from pam.predictor.embedded import EmbeddedPredictor
 
-    path = tmp_path / "painting_test.yaml"
-    path.write_text(PAINTING.replace("days: [day1]", "days: [day1, fiddle, fiddle]"))
-    painting = load_routine(path)
-    days = []
-    for d in (1, 2, 3):
-        generate_day(painting, d, 4, tmp_path)
-        days.append(load_day(tmp_path / f"day_{d:02d}", check_frames=False))
+    painting, days = written_days(tmp_path, PAINTING, 4, ("day1", "fiddle", "fiddle"))
     reflector = EmbeddedReflector("fsm", painting.catalog)
     memory = reflector.reflect(days[0].observation(), None).memory
     assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]
@@ -697,11 +699,7 @@ def test_walking_up_with_an_object_skips_no_phase(tmp_path):
     from pam.predictor.embedded import EmbeddedPredictor
     from pam.predictor.replay import DayFeed
 
-    path = tmp_path / "painting_test.yaml"
-    path.write_text(PAINTING)
-    painting = load_routine(path)
-    generate_day(painting, 1, 4, tmp_path)
-    day = load_day(tmp_path / "day_01", check_frames=False)
+    painting, (day,) = written_days(tmp_path, PAINTING, 4)
     memory = EmbeddedReflector("fsm", painting.catalog).reflect(day.observation(), None).memory
     walked_up = next(e for e in day.events if e.kind == "enter")
     assert "palette" in walked_up.caption
@@ -719,15 +717,11 @@ def test_an_activity_in_another_context_alone_that_day_is_still_another_state(tm
     """A day on which the palette is only arranged on arriving (never mixed on after the
     brushes): it follows another activity and leads to another than the known palette
     phase, so it is another state; the known one keeps its place after the brushes."""
-    path = tmp_path / "painting_test.yaml"
-    path.write_text(PAINTING.replace("days: [day1]", "days: [day1, arrange_only]"))
-    painting = load_routine(path)
+    painting, days = written_days(tmp_path, PAINTING, 4, ("day1", "arrange_only"))
     reflector = EmbeddedReflector("fsm", painting.catalog)
     memory = None
-    for d in (1, 2):
-        generate_day(painting, d, 4, tmp_path)
-        obs = load_day(tmp_path / f"day_{d:02d}", check_frames=False).observation()
-        memory = reflector.reflect(obs, memory).memory
+    for day in days:
+        memory = reflector.reflect(day.observation(), memory).memory
     arrival = [t.to for t in memory.state("arriving").next]
     assert "with_palette" not in arrival and "with_palette_after_arriving" in arrival, arrival
     assert [t.to for t in memory.state("with_brushes").next] == ["with_palette"]
@@ -767,7 +761,7 @@ annotations:
   Q1: {from: {kind: open, object: sketchbook}}
 variants:
   day1: {description: The only day.}
-days: [day1, day1]
+days: [day1]
 """
 
 
@@ -781,13 +775,7 @@ def test_cues_reported_at_one_moment_are_alternatives(tmp_path):
     from pam.predictor.embedded import EmbeddedPredictor
     from pam.reflector.embedded import CO_REPORT_S
 
-    path = tmp_path / "sketching_test.yaml"
-    path.write_text(SKETCHING)
-    sketching = load_routine(path)
-    days = []
-    for d in (1, 2):
-        generate_day(sketching, d, 4, tmp_path)
-        days.append(load_day(tmp_path / f"day_{d:02d}", check_frames=False))
+    sketching, days = written_days(tmp_path, SKETCHING, 4, ("day1", "day1"))
     reflector = EmbeddedReflector("fsm", sketching.catalog)
     memory = reflector.reflect(days[0].observation(), None).memory
     (rule,) = [r for _, r in memory.iter_rules()]

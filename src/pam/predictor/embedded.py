@@ -9,13 +9,12 @@ memory semantics as the prompts:
   of a phase the current one leads to moves there (the transition into that phase was
   missed), unless the event is also like one that enters the current phase, or begins
   nothing (arriving, sitting down, letting go of something: no sign of what the person is
-  now busy with). A match
-  of a transition further away never moves it: phases that recur in other contexts share their
-  entry cues. The rules of the current phase fire on an ordinary match, and so do those
-  of the phases it leads to (a phase's first cue may be seen before its entry is) and of
-  the phase just left, for the events up to the one that left it; rules of other phases
-  never do (the same cue may call for other help there). The current phase's rules rank
-  first among cues seen at the same time.
+  now busy with). A match of a transition further away never moves it: phases that recur
+  in other contexts share their entry cues. The rules of the current phase fire on an
+  ordinary match, and so do those of the phases it leads to (a phase's first cue may be
+  seen before its entry is) and of the phase just left, for the events up to the one that
+  left it; rules of other phases never do (the same cue may call for other help there).
+  The current phase's rules rank first among cues seen at the same time.
 - List memory: every rule, everywhere, on an ordinary match.
 - No memory: only generic common sense (``generic_memory``), on a strong match.
 
@@ -289,8 +288,8 @@ class EmbeddedPredictor:
         """Whether ``event`` may stand for the missed entry cue ``cue`` of a phase further on.
         Not an event that begins nothing (``_NO_ENTRY``): one that only says where the
         person is (arriving, sitting down, getting up, leaving) or that they let go of
-        something, unless the cue says so too: walking up with the palette and putting it
-        down is no sign that the person, who was to use the brushes first, now uses it."""
+        something, unless the cue says so too: walking up with an object and putting it
+        down is no sign that the person is now in the phase of using it, further on."""
         said = event.groups & _NO_ENTRY
         return not said or bool(self._matcher.cue_profile(cue).groups & said)
 

@@ -13,8 +13,8 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    the prior memory already goes from the phase before to a state of the object, the
    phase is that state, whatever the day's first context was; and where the prior enters
    the object's state only after another activity that today comes before the object
-   later on, the day's first activity with it is another context (``_name_taken``: the
-   bowl carried in on arriving is not the bowl eaten from after the milk).
+   later on, the day's first activity with it is another context (``_name_taken``: a
+   container carried in on arriving is not the same container eaten from after a pour).
    A transition fires on the event perceived as the next phase began.
 2. **Take-over opportunities**: every move of the person's that a catalogue task could
    have done for them, read from the tracker: an object taken out of storage (bring it),
@@ -93,7 +93,7 @@ MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almo
 # A cue must come this long before the person's own move for the robot to be of help (about
 # one pick-and-place of the embedded skill); later ones are written only when none is earlier.
 ROBOT_LEAD_S = 5.0
-# Two reports this close together are of one moment (the laptop opened and worked on).
+# Two reports this close together are of one moment (a lid opened and work begun on it).
 CO_REPORT_S = 1.5
 UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
 # A sentence of feedback that asks the robot to stop doing something (’ as typed on phones).
@@ -385,7 +385,7 @@ class _Day:
         context does not give the first name to the second)."""
         out = [Phase("arriving", 0.0, None)]
         known = _entered(prior)  # (state, object's phase id) -> the state it goes to
-        came_from, goes_to = _came_from(prior), _goes_to(prior)  # state -> activities
+        came_from, goes_to = _neighbours(prior)  # state -> activities before / after it
         first_after: dict[str, str | None] = {}  # object -> what its first activity followed
         acts = self.timeline.activities()
         for i, act in enumerate(acts):
@@ -496,6 +496,14 @@ class _Day:
             meta=RuleMeta(provenance=(self._provenance(cue, t1),)),
         )
 
+    def _with_cue(self, rule: Rule, cue: SceneEvent, t1: float) -> Rule:
+        """``rule`` with ``cue`` as one more alternative, and its evidence up to ``t1``."""
+        meta = rule.meta or RuleMeta()
+        prov = self._provenance(cue, t1)
+        return replace(
+            rule.with_clause(cue.caption), meta=replace(meta, provenance=(*meta.provenance, prov))
+        )
+
     def _covers(self, rule: Rule, event: SceneEvent) -> bool:
         cap = self.profile(event)
         for clause in rule.clauses:
@@ -537,8 +545,8 @@ class _Day:
     def _with_co_reported(self, rule: Rule, cue: SceneEvent, cands, opp, phases) -> Rule:
         """``rule`` with the other valid cues reported about the same moment as ``cue`` (within
         ``CO_REPORT_S``, in the same phase) as alternatives, so that a day on which one of
-        the reports is missed still gets the help: the laptop 'opened' and 'worked on' at
-        once. To put something away or throw it out, only reports about that object, and
+        the reports is missed still gets the help: a lid 'opened' and the work on it
+        'begun' at once. To put something away or throw it out, only reports about that object, and
         only reliable ones (``_reliable``: nothing like it was seen while the person still
         had use for the object)."""
         ph = phase_at(phases, cue.t)
@@ -551,11 +559,7 @@ class _Day:
                 continue
             if storing and not (key in self.profile(c).objects and self._reliable(c, opp, phases)):
                 continue
-            meta = rule.meta or RuleMeta()
-            prov = self._provenance(c, opp.end)
-            rule = replace(
-                rule.with_clause(c.caption), meta=replace(meta, provenance=(*meta.provenance, prov))
-            )
+            rule = self._with_cue(rule, c, opp.end)
             self.notes.append(f"alternative for {self.catalog[opp.task].id}: '{c.caption}'")
         return rule
 
@@ -573,7 +577,7 @@ class _Day:
 
     def _into_new_phase(self, rules, known, existing, cands, phases, action, opp) -> None:
         """A rule fired in time on a cue that today came in a phase the memory did not have
-        (an activity seen for the first time, as the bowl put down on arriving): the rule
+        (an activity seen for the first time, as an object handled on arriving): the rule
         is copied there, on today's cue, so that a day that goes through that phase again
         still gets the help."""
         cue = next((c for c in cands if any(self._covers(r, c) for _, r in existing)), None)
@@ -601,10 +605,7 @@ class _Day:
                 continue
             if len(rule.clauses) >= MAX_CLAUSES:
                 return
-            new = rule.with_clause(cue.caption)
-            meta = rule.meta or RuleMeta()
-            prov = self._provenance(cue, opp.end)
-            new = replace(new, meta=replace(meta, provenance=(*meta.provenance, prov)))
+            new = self._with_cue(rule, cue, opp.end)
             lst = rules[ph]
             lst[lst.index(rule)] = new
             self.notes.append(f"broaden {tid} in {ph} with '{cue.caption}'")
@@ -739,11 +740,11 @@ def _name_taken(acts, i: int, before: str, came_from, goes_to) -> bool:
     """Whether the plain state name of ``acts[i]``, the object's first activity of the day
     (after ``before``), belongs to another context. Only where the prior memory enters that
     state after other activities than ``before``; then it does if the object's activity
-    comes back later today after one of those (that later one is the known state: the bowl
-    carried in on arriving is not the bowl eaten from after the milk), or if what follows
-    it today is not what follows the known state either (the notebook closed before
-    leaving is not the one opened before the pencil case). A new activity inserted before
-    a known one (a routine change) keeps the known one's name: what follows it is the same."""
+    comes back later today after one of those (that later one is the known state: what is
+    carried in on arriving is not the same thing used after another activity), or if what
+    follows it today is not what follows the known state either (a book closed before
+    leaving is not the one opened before the work). A new activity inserted before a known
+    one (a routine change) keeps the known one's name: what follows it is the same."""
     name = acts[i].name
     known = came_from.get(phase_id(name), set())
     if not known or _base(before) in known:
@@ -757,28 +758,21 @@ def _name_taken(acts, i: int, before: str, came_from, goes_to) -> bool:
 
 
 def _base(activity: str) -> str:
-    """'milk' for the activity or state 'milk', 'with_milk' or 'with_milk_after_x'."""
+    """'jar' for the activity or state 'jar', 'with_jar' or 'with_jar_after_x'."""
     return phase_id(activity.split("_after_")[0].removeprefix("with_")).removeprefix("with_")
 
 
-def _came_from(prior: Memory | None) -> dict[str, set[str]]:
-    """State id -> what ``prior`` enters it after: the source states, as the activity each
-    is busy with ('milk' for 'with_milk' and 'with_milk_after_x', 'arriving')."""
-    out: dict[str, set[str]] = {}
+def _neighbours(prior: Memory | None) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
+    """What ``prior`` enters each state after, and what it goes on to from it, as the
+    activities those states are busy with ('jar' for 'with_jar' and 'with_jar_after_x')."""
+    came_from: dict[str, set[str]] = {}
+    goes_to: dict[str, set[str]] = {}
     if isinstance(prior, FsmMemory):
         for st in prior.states:
+            goes_to[st.id] = {_base(t.to) for t in st.next}
             for t in st.next:
-                out.setdefault(t.to, set()).add(_base(st.id))
-    return out
-
-
-def _goes_to(prior: Memory | None) -> dict[str, set[str]]:
-    """State id -> what ``prior`` goes on to from it: the target states' activities."""
-    out: dict[str, set[str]] = {}
-    if isinstance(prior, FsmMemory):
-        for st in prior.states:
-            out[st.id] = {_base(t.to) for t in st.next}
-    return out
+                came_from.setdefault(t.to, set()).add(_base(st.id))
+    return came_from, goes_to
 
 
 def _describe(p: Phase) -> str:
