@@ -792,3 +792,64 @@ def test_cues_reported_at_one_moment_are_alternatives(tmp_path):
     run = replay_day(EmbeddedPredictor(sketching.catalog, memory), day2)
     fired = [t for t, k in zip(run.times, run.pred, strict=True) if k == occ.task_index]
     assert any(occ.appropriate_from <= t <= occ.deadline for t in fired), (missed, fired)
+
+
+WATERING = """
+format: pam.routine/v1
+name: watering_test
+description: Watering a potted plant, then feeding it.
+catalog:
+  name: watering_test
+  tasks:
+    - {id: W1, action: Pick up the plant food and place it next to the person.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: jug, start: near_person, shape: cylinder, size: [0.04, 0.08], color: [0.3, 0.5, 0.9], at: [0.1, 0.05]}
+  - {name: plant_pot, start: desk, shape: cylinder, size: [0.06, 0.06], color: [0.6, 0.35, 0.2], state: dry, at: [-0.1, 0.2]}
+  - {name: plant_food, start: storage, shape: box, size: [0.04, 0.03, 0.08], color: [0.2, 0.7, 0.3], at: [-0.3, 0.2]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 6, activity: sitting still}
+  - name: watering
+    steps:
+      - {id: water, do: pour, object: jug, target: plant_pot, duration: 8, sets: {plant_pot: watered}}
+      - {id: wait, do: idle, duration: 10, activity: looking at the plant}
+      - {id: fetch_food, do: fetch_from_storage, object: plant_food, duration: 6}
+      - {id: feed, do: pour, object: plant_food, target: plant_pot, duration: 5}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  W1: {from: {kind: pour, object: jug, at: start}}
+variants:
+  day1: {description: The only day.}
+days: [day1]
+"""
+
+
+@pytest.mark.parametrize("poured", [True, False])
+def test_help_for_what_an_activity_prepares_is_cued_as_it_begins(tmp_path, poured):
+    """The jug is poured into the pot and the plant food then goes into the same pot: the
+    food was foreseeable as the watering began, so its rule fires on that, with the end of
+    the watering as the alternative. Food that goes into nothing the watering served keeps
+    the latest cue that leaves the robot time (the watering's end)."""
+    text = WATERING
+    if not poured:
+        text = text.replace(
+            "{id: feed, do: pour, object: plant_food, target: plant_pot, duration: 5}",
+            "{id: feed, do: use, object: plant_food, duration: 5}",
+        )
+    watering, (day,) = written_days(tmp_path, text, 1)
+    memory = EmbeddedReflector("fsm", watering.catalog).reflect(day.observation(), None).memory
+    (rule,) = [r for _, r in memory.iter_rules()]
+    pour = next(a for a in day.truth.actions if a.kind == "pour")
+    first = rule.meta.provenance[0].t_start_s
+    if poured:
+        assert abs(first - pour.t_start) < 2.0, (rule.trigger, pour)
+        assert any(abs(p.t_start_s - pour.t_end) < 2.0 for p in rule.meta.provenance), rule
+    else:
+        assert abs(first - pour.t_end) < 2.0, (rule.trigger, pour)

@@ -230,6 +230,7 @@ class _Day:
             for m in self.timeline.moves(n)
             if m.source == "storage"
         ]
+        self.activities = self.timeline.activities()
 
     def profile(self, e: SceneEvent) -> CueProfile:
         return self.profiles[id(e)]
@@ -336,7 +337,8 @@ class _Day:
 
     def preferred(self, opp: Opportunity, phases: Sequence[Phase]) -> list[SceneEvent]:
         """An opportunity's valid cues, the one to write first. To bring something: the
-        latest (what the person did just before fetching it). To put something away or
+        latest that leaves the robot time, or the beginning of the activity it came in when
+        that activity foresaw the need (``_began``). To put something away or
         throw it out: the earliest reliable one after the person was last done with it (as
         soon as help is useful), then the rest, latest first. A cue is unreliable when an
         event like it was seen earlier, in the same phase (FSM) or that day (list), before
@@ -346,7 +348,8 @@ class _Day:
             timely = [c for c in cands if opp.t - c.t >= ROBOT_LEAD_S]
             cands = timely + [c for c in cands if c not in timely]
         if self.catalog[opp.task].location == BRING:
-            return cands
+            first = self._began(opp, cands[0]) if cands else None
+            return [first, *(c for c in cands if c is not first)] if first else cands
         key = self.vocab.key(opp.obj)
         own = [
             c
@@ -354,6 +357,44 @@ class _Day:
             if key in self.profile(c).objects and self._reliable(c, opp, phases)
         ]
         return own + [c for c in cands if c not in own]
+
+    def _used_with(self, opp: Opportunity) -> set[str]:
+        """The objects the person used a fetched object with, as it was held (named with it
+        in the events reported then: what they poured it into, say)."""
+        key = self.vocab.key(opp.obj)
+        move = next((m for m in self.timeline.moves(opp.obj) if abs(m.start - opp.t) < 1e-6), None)
+        if move is None:
+            return set()
+        return {
+            o
+            for e in self.events
+            if move.start - 1.0 <= e.t <= move.end + REPORT_SLACK_S
+            and key in self.profile(e).objects
+            for o in self.profile(e).objects
+            if o != key
+        }
+
+    def _began(self, opp: Opportunity, cue: SceneEvent) -> SceneEvent | None:
+        """To bring something: when ``cue`` came during an activity that also served what
+        the fetched object was then used with (cereal poured into the bowl the milk went
+        into next), the need was foreseeable as that activity began. The first valid cue
+        reported then about both, if any."""
+        partners = self._used_with(opp)
+        named = self.profile(cue).objects
+        for act in self.activities:
+            key = self.vocab.key(act.name)
+            if key not in named or not act.start <= cue.t <= act.end + REPORT_SLACK_S:
+                continue
+            began = [
+                e
+                for e in self.cues(opp)
+                if act.start - REPORT_SLACK_S <= e.t < cue.t
+                and key in self.profile(e).objects
+                and not partners.isdisjoint(self.profile(e).objects)
+            ]
+            if began:
+                return min(began, key=lambda e: e.t)
+        return None
 
     def _reliable(self, cue: SceneEvent, opp: Opportunity, phases: Sequence[Phase]) -> bool:
         where = phase_at(phases, cue.t)
@@ -387,7 +428,7 @@ class _Day:
         known = _entered(prior)  # (state, object's phase id) -> the state it goes to
         came_from, goes_to = _neighbours(prior)  # state -> activities before / after it
         first_after: dict[str, str | None] = {}  # object -> what its first activity followed
-        acts = self.timeline.activities()
+        acts = self.activities
         for i, act in enumerate(acts):
             if act.name == out[-1].obj:
                 continue
@@ -546,14 +587,23 @@ class _Day:
         """``rule`` with the other valid cues reported about the same moment as ``cue`` (within
         ``CO_REPORT_S``, in the same phase) as alternatives, so that a day on which one of
         the reports is missed still gets the help: a lid 'opened' and the work on it
-        'begun' at once. To put something away or throw it out, only reports about that object, and
-        only reliable ones (``_reliable``: nothing like it was seen while the person still
-        had use for the object)."""
+        'begun' at once. To bring something, the beginning of the activity that foresaw the
+        need and the cue it stands for are alternatives too (``_began``). To put something
+        away or throw it out, only reports about that object, and only reliable ones
+        (``_reliable``: nothing like it was seen while the person still had use for it)."""
         ph = phase_at(phases, cue.t)
         storing = self.catalog[opp.task].location != BRING
         key = self.vocab.key(opp.obj)
+        # To bring something, also the cue the beginning of an activity stands for, or the
+        # beginning that stands for this cue (``_began``): a day may miss either report.
+        same_activity: set[int] = set()
+        if not storing:
+            began = self._began(opp, cue)
+            same_activity = {id(c) for c in cands if c is began or self._began(opp, c) is cue}
         for c in cands:
-            if c is cue or abs(c.t - cue.t) > CO_REPORT_S or phase_at(phases, c.t) != ph:
+            if c is cue or phase_at(phases, c.t) != ph:
+                continue
+            if abs(c.t - cue.t) > CO_REPORT_S and id(c) not in same_activity:
                 continue
             if len(rule.clauses) >= MAX_CLAUSES or self._covers(rule, c):
                 continue
