@@ -1,6 +1,6 @@
 """System 2 on any routine, in any wording: the perception-boundary targets, printed.
 
-For each routine (Scenario A, Scenario B, and the held-out routine of tests/data/heldout,
+For each routine (Scenario A, Scenario B, and the held-out routines of tests/data/heldout,
 written for testing and never tuned on) it runs the evaluation with the shipped caption
 bank and with the held-out one, each also with captions alone (no kind, actor or objects),
 under the evaluation's default perception noise, and prints:
