@@ -853,3 +853,88 @@ def test_help_for_what_an_activity_prepares_is_cued_as_it_begins(tmp_path, poure
         assert any(abs(p.t_start_s - pour.t_end) < 2.0 for p in rule.meta.provenance), rule
     else:
         assert abs(first - pour.t_end) < 2.0, (rule.trigger, pour)
+
+
+TRIMMING = """
+format: pam.routine/v1
+name: trimming_test
+description: Trimming a ribbon with scissors the robot has no task for, then taping it.
+catalog:
+  name: trimming_test
+  tasks:
+    - {id: R1, action: Pick up the tape and place it next to the person.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: scissors, start: storage, shape: box, size: [0.03, 0.08, 0.01], color: [0.7, 0.7, 0.75], at: [-0.35, 0.15]}
+  - {name: ribbon, start: near_person, shape: box, size: [0.05, 0.05, 0.02], color: [0.9, 0.2, 0.3], at: [0.1, 0.05]}
+  - {name: tape, start: storage, shape: cylinder, size: [0.03, 0.02], color: [0.9, 0.9, 0.6], at: [-0.3, 0.25]}
+phases:
+  - name: arrival
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 6, activity: sitting still}
+  - name: trimming
+    steps:
+      - {id: fetch_scissors, do: fetch_from_storage, object: scissors, duration: 5}
+      - {id: trim, do: use, object: scissors, duration: 8}
+      - {id: put_back_scissors, do: put_back, object: scissors, duration: 5}
+      - {id: wait, do: idle, duration: 9, activity: looking at the ribbon}
+      - {id: fetch_tape, do: fetch_from_storage, object: tape, duration: 6}
+      - {id: tape_it, do: use, object: tape, duration: 10}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  R1: {from: {kind: put_back, object: scissors}}
+variants:
+  day1: {description: The routine.}
+  no_scissors:
+    description: Before the scissors came into the routine.
+    remove: [fetch_scissors, trim, put_back_scissors]
+days: [day1]
+"""
+
+
+def test_a_move_no_task_could_make_is_a_cue(tmp_path):
+    """The scissors go back to storage, and the catalogue has no task that puts them
+    back: the robot could not have made that move, so its report is a cue like any other,
+    and it is the one the tape follows."""
+    trimming, (day,) = written_days(tmp_path, TRIMMING, 2)
+    memory = EmbeddedReflector("fsm", trimming.catalog).reflect(day.observation(), None).memory
+    (rule,) = [r for _, r in memory.iter_rules()]
+    back = next(a for a in day.truth.actions if a.kind == "put_back")
+    first = rule.meta.provenance[0].t_start_s
+    assert back.t_end - 1.0 <= first <= back.t_end + 3.0, (rule.trigger, back)
+
+
+def test_after_a_routine_change_the_help_leaves_the_phase_it_came_too_early_in(tmp_path):
+    """Learned before the scissors came into the routine, the tape is brought once the
+    person has sat down. Then the trimming comes in between, two days running (replayed as
+    the evaluation does, the robot's requests as it made them). The first of those days
+    misses the report of sitting down, so the rule does not fire and is copied to the
+    trimming's end; the next day it fires on sitting down, too early: it leaves the
+    arriving phase."""
+    from dataclasses import replace as copy_with
+
+    from pam.eval.runner import replay_day
+    from pam.memory.model import FsmMemory
+    from pam.predictor.embedded import EmbeddedPredictor
+
+    trimming, days = written_days(tmp_path, TRIMMING, 3, ("no_scissors", "day1", "day1", "day1"))
+    reflector = EmbeddedReflector("fsm", trimming.catalog)
+    memory = reflector.reflect(days[0].observation(), None).memory
+    assert [st for st, _ in memory.iter_rules()] == ["arriving"]
+    unseated = copy_with(days[1], events=tuple(e for e in days[1].events if e.kind != "sit_down"))
+    for day in (unseated, days[2]):
+        run = replay_day(EmbeddedPredictor(trimming.catalog, memory), day)
+        seen = day.observation(robot=run.dispatches(day), replayed=True)
+        memory = reflector.reflect(seen, memory).memory
+    assert isinstance(memory, FsmMemory)
+    assert "arriving" not in [st for st, _ in memory.iter_rules()], list(memory.iter_rules())
+    last = days[3]
+    run = replay_day(EmbeddedPredictor(trimming.catalog, memory), last)
+    back = next(a for a in last.truth.actions if a.kind == "put_back")
+    fired = [t for t, k in zip(run.times, run.pred, strict=True) if k == 0]
+    assert fired and min(fired) >= back.t_end - 1.0, (fired[:3], back)

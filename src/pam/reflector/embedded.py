@@ -222,18 +222,40 @@ class _Day:
         }
         self.timeline = Timeline(day.states, marks)
         # Moves the robot could have made instead (fetching from storage, putting back,
-        # throwing away): an event reported during one may not be seen once it helps.
-        self._transports = self.timeline.transports()
-        self._fetches = [
-            self.timeline.split(m)[0]
+        # throwing away, where the catalogue has the task): an event reported during one
+        # may not be seen once it helps.
+        moves = [
+            m
             for n in self.timeline.objects
             for m in self.timeline.moves(n)
-            if m.source == "storage"
+            if self._robot_could(n, m.source, m.to)
         ]
+        self._transports = sorted(
+            part for m in moves if (part := self.timeline.split(m)[0]) is not None
+        )
+        self._fetches = [self.timeline.split(m)[0] for m in moves if m.source == "storage"]
         self.activities = self.timeline.activities()
 
     def profile(self, e: SceneEvent) -> CueProfile:
         return self.profiles[id(e)]
+
+    def _robot_could(self, name: str, source: str, to: str) -> bool:
+        """Whether the catalogue has a task for a move of ``name`` from ``source`` to ``to``."""
+        if source == "storage" and to != "storage":
+            return self.r.task_of(name, BRING) is not None
+        if to in ("storage", "trash"):
+            return self.r.task_of(name, STORE if to == "storage" else DISCARD) is not None
+        return False
+
+    def _tasked(self, e: SceneEvent, location: str) -> bool:
+        """Whether the catalogue has a task to move an object ``e`` names to ``location``
+        (or ``e`` names no object it knows)."""
+        objects = self.profile(e).objects
+        return not objects or any(
+            self.catalog[i].object == o and self.catalog[i].location == location
+            for o in objects
+            for i in range(len(self.catalog))
+        )
 
     # --- what the person did ------------------------------------------------------------
 
@@ -295,10 +317,14 @@ class _Day:
         def during(parts) -> bool:
             return any(a - 1.0 <= e.t <= b + REPORT_SLACK_S for a, b in parts if a is not None)
 
-        if groups & {"store", "trash"}:
+        if "store" in groups and self._tasked(e, STORE):
             return True
+        if "trash" in groups and self._tasked(e, DISCARD):
+            return True
+        if groups & {"store", "trash"}:
+            return False  # a move no task of the robot's could make
         if "take" in groups:
-            return during(self._fetches) if self.day.states else True
+            return during(self._fetches) if self.day.states else self._tasked(e, BRING)
         return not groups and during(self._transports)
 
     def _posture_unseen(self, e: SceneEvent) -> bool:
@@ -565,23 +591,38 @@ class _Day:
     def _fired_in_time(self, opp: Opportunity) -> bool:
         return self._fired_at(opp) is not None
 
+    def _first_asked(self, opp: Opportunity) -> float | None:
+        """When the robot was first asked for ``opp``'s task since the object last came to
+        rest before the person acted, however early that was."""
+        since = max((m.end for m in self.timeline.moves(opp.obj) if m.end < opp.t), default=0.0)
+        end = opp.t + (1 if opp.leftover else 0)
+        return min(
+            (t for t, k in self.day.dispatches if k == opp.task and since <= t < end),
+            default=None,
+        )
+
     def _recue(self, rules, existing, cands, phases, action, opp) -> None:
         """A rule fired, but the person went through another phase before they acted: the
         routine changed (a new activity now comes between the cue and the person's move).
-        The rule moves from the phase it fired in to today's cue in that new phase."""
-        fired = self._fired_at(opp)
+        The rule moves from the phase it first fired in to today's cue in that new phase
+        (where the rule is already, it only leaves the phase it fired in)."""
+        fired = self._first_asked(opp)
         cue = cands[0]
         if fired is None or cue.t <= fired:
             return
         ph, was = phase_at(phases, cue.t), phase_at(phases, fired)
-        if ph == was or any(p == ph for p, _ in existing):
+        if ph == was:
             return
         kept = [r for r in rules.get(was, []) if self.catalog.index_of(r.action) != opp.task]
         if len(kept) == len(rules.get(was, [])):
             return  # what fired was not this phase's rule: leave it
         rules[was] = kept
+        tid = self.catalog[opp.task].id
+        if any(p == ph for p, _ in existing):
+            self.notes.append(f"drop {tid} from {was}: it is due only in {ph} now")
+            return
         rules.setdefault(ph, []).append(self._new_rule(cue, action, opp.end))
-        self.notes.append(f"move {self.catalog[opp.task].id} from {was} to {ph} on '{cue.caption}'")
+        self.notes.append(f"move {tid} from {was} to {ph} on '{cue.caption}'")
 
     def _with_co_reported(self, rule: Rule, cue: SceneEvent, cands, opp, phases) -> Rule:
         """``rule`` with the other valid cues reported about the same moment as ``cue`` (within
