@@ -938,3 +938,23 @@ def test_after_a_routine_change_the_help_leaves_the_phase_it_came_too_early_in(t
     back = next(a for a in last.truth.actions if a.kind == "put_back")
     fired = [t for t, k in zip(run.times, run.pred, strict=True) if k == 0]
     assert fired and min(fired) >= back.t_end - 1.0, (fired[:3], back)
+
+
+def test_a_release_reported_before_the_tracker_settled_it_is_the_cue(tmp_path):
+    """The report that the person put the thermos down after the last drink comes a second
+    before the tracker settled on that release: it still says the person was done with it,
+    so the rule that throws the thermos out is written on it."""
+    from pam.reflector.embedded import LETGO_SLACK_S, _Day
+
+    knitting, (day,) = knitting_days(tmp_path, 5)
+    reflector = EmbeddedReflector("fsm", knitting.catalog)
+    obs = day.observation()
+    discard = knitting.catalog.index_of("Pick up the thermos and place it in the trash can.")
+    (opp,) = [o for o in _Day(reflector, obs).opportunities() if o.task == discard]
+    released = [e for e in obs.events if "thermos" in e.objects and abs(e.t - opp.lower) <= 3.0]
+    assert released, "no report of the last release"
+    early = replace(released[-1], t=round(opp.lower - LETGO_SLACK_S / 2, 1))
+    events = tuple(early if e is released[-1] else e for e in obs.events)
+    memory = reflector.reflect(replace(obs, events=events), None).memory
+    (rule,) = [r for _, r in memory.iter_rules() if knitting.catalog.index_of(r.action) == discard]
+    assert rule.meta.provenance[0].t_start_s == early.t, (rule.trigger, early)

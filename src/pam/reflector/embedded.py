@@ -95,6 +95,9 @@ MAX_CLAUSES = 6  # a trigger longer than this stops growing (it would match almo
 ROBOT_LEAD_S = 5.0
 # Two reports this close together are of one moment (a lid opened and work begun on it).
 CO_REPORT_S = 1.5
+# s: a report of letting go of an object may precede the tracker's settled release by this
+LETGO_SLACK_S = 2.0
+RELEASE = frozenset({"stop", "place"})  # classes that report letting go (cues.FAMILY)
 UNDO_WINDOW_S = 60.0  # the person moving a delivered object away this soon undoes it
 # A sentence of feedback that asks the robot to stop doing something (’ as typed on phones).
 _STOP = re.compile(
@@ -352,7 +355,12 @@ class _Day:
             about = key in self.profile(e).objects
             # A leftover's own release may be reported late; other cues must come before.
             hi = opp.t + (REPORT_SLACK_S if about else 1.0) if opp.leftover else opp.t
-            if not opp.lower <= e.t < hi + 1e-9:
+            # The report of letting go of the object itself may come before the tracker
+            # settled on that release: it is the moment the person was done with it.
+            lo = opp.lower
+            if about and not bringing and self.profile(e).groups & RELEASE:
+                lo -= LETGO_SLACK_S
+            if not lo <= e.t < hi + 1e-9:
                 continue
             if self._preemptable(e) or self._posture_unseen(e):
                 continue
@@ -428,6 +436,8 @@ class _Day:
         for e in self.events:
             if e.t >= opp.lower - 1e-6:
                 break
+            if e is cue:  # a release reported before the tracker settled it
+                continue
             if self.kind == "fsm" and phase_at(phases, e.t) != where:
                 continue
             if conflict(self.profile(cue), self.profile(e)):
