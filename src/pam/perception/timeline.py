@@ -193,17 +193,6 @@ class Timeline:
             b = cut
         return transport, ((a, b) if b - a > 1e-9 else None)
 
-    def transports(self) -> list[tuple[float, float]]:
-        """The parts of the person's holds that carried an object to or from storage or
-        the trash (moves the robot could have made instead)."""
-        out = []
-        for name in self.objects:
-            for m in self.moves(name):
-                part, _ = self.split(m)
-                if part is not None and (m.source == "storage" or m.to in ("storage", "trash")):
-                    out.append(part)
-        return sorted(out)
-
     def moves(self, name: str) -> list[Move]:
         """Every hold of ``name`` that carried it somewhere (or let it go where it was)."""
         out = []

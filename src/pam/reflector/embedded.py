@@ -227,37 +227,28 @@ class _Day:
         # Moves the robot could have made instead (fetching from storage, putting back,
         # throwing away, where the catalogue has the task): an event reported during one
         # may not be seen once it helps.
-        moves = [
-            m
+        carried = [
+            (m, part)
             for n in self.timeline.objects
             for m in self.timeline.moves(n)
-            if self._robot_could(n, m.source, m.to)
+            if (where := _move_location(m.source, m.to)) is not None
+            and self.r.task_of(n, where) is not None
+            and (part := self.timeline.split(m)[0]) is not None
         ]
-        self._transports = sorted(
-            part for m in moves if (part := self.timeline.split(m)[0]) is not None
-        )
-        self._fetches = [self.timeline.split(m)[0] for m in moves if m.source == "storage"]
+        self._transports = sorted(part for _, part in carried)
+        self._fetches = [part for m, part in carried if m.source == "storage"]
+        self._cues: dict[Opportunity, list[SceneEvent]] = {}  # cues(), once per opportunity
         self.activities = self.timeline.activities()
 
     def profile(self, e: SceneEvent) -> CueProfile:
         return self.profiles[id(e)]
-
-    def _robot_could(self, name: str, source: str, to: str) -> bool:
-        """Whether the catalogue has a task for a move of ``name`` from ``source`` to ``to``."""
-        if source == "storage" and to != "storage":
-            return self.r.task_of(name, BRING) is not None
-        if to in ("storage", "trash"):
-            return self.r.task_of(name, STORE if to == "storage" else DISCARD) is not None
-        return False
 
     def _tasked(self, e: SceneEvent, location: str) -> bool:
         """Whether the catalogue has a task to move an object ``e`` names to ``location``
         (or ``e`` names no object it knows)."""
         objects = self.profile(e).objects
         return not objects or any(
-            self.catalog[i].object == o and self.catalog[i].location == location
-            for o in objects
-            for i in range(len(self.catalog))
+            t.object in objects and t.location == location for t in self.catalog
         )
 
     # --- what the person did ------------------------------------------------------------
@@ -271,13 +262,14 @@ class _Day:
             moves = tl.moves(name)
             last_use = 0.0
             for m in moves:
-                if m.source == "storage" and m.to != "storage":
+                where = _move_location(m.source, m.to)
+                if where == BRING:
                     task = self.r.task_of(name, BRING)
                     lower = max((t for t in fetches if t < m.start - 1e-6), default=0.0)
                     if task is not None:
                         out.append(Opportunity(task, m.start, lower, name, False))
-                elif m.to in ("storage", "trash") and m.source not in OUT_OF_REACH:
-                    task = self.r.task_of(name, STORE if m.to == "storage" else DISCARD)
+                elif where is not None and m.source not in OUT_OF_REACH:
+                    task = self.r.task_of(name, where)
                     if task is not None:
                         lower = max(last_use, self._last_touched(name, m.start))
                         out.append(Opportunity(task, m.start, lower, name, False))
@@ -320,12 +312,10 @@ class _Day:
         def during(parts) -> bool:
             return any(a - 1.0 <= e.t <= b + REPORT_SLACK_S for a, b in parts if a is not None)
 
-        if "store" in groups and self._tasked(e, STORE):
-            return True
-        if "trash" in groups and self._tasked(e, DISCARD):
-            return True
-        if groups & {"store", "trash"}:
-            return False  # a move no task of the robot's could make
+        if groups & {"store", "trash"}:  # unless no task of the robot's makes that move
+            return ("store" in groups and self._tasked(e, STORE)) or (
+                "trash" in groups and self._tasked(e, DISCARD)
+            )
         if "take" in groups:
             return during(self._fetches) if self.day.states else self._tasked(e, BRING)
         return not groups and during(self._transports)
@@ -348,6 +338,11 @@ class _Day:
 
     def cues(self, opp: Opportunity) -> list[SceneEvent]:
         """Valid cues for an opportunity, latest first."""
+        if opp not in self._cues:
+            self._cues[opp] = self._valid_cues(opp)
+        return list(self._cues[opp])
+
+    def _valid_cues(self, opp: Opportunity) -> list[SceneEvent]:
         bringing = self.catalog[opp.task].location == BRING
         key = self.vocab.key(opp.obj)
         out = []
@@ -410,9 +405,9 @@ class _Day:
 
     def _began(self, opp: Opportunity, cue: SceneEvent) -> SceneEvent | None:
         """To bring something: when ``cue`` came during an activity that also served what
-        the fetched object was then used with (cereal poured into the bowl the milk went
-        into next), the need was foreseeable as that activity began. The first valid cue
-        reported then about both, if any."""
+        the fetched object was then used with (one thing poured into a container the fetched
+        one goes into next), the need was foreseeable as that activity began. The first
+        valid cue reported then about both, if any."""
         partners = self._used_with(opp)
         named = self.profile(cue).objects
         for act in self.activities:
@@ -590,13 +585,18 @@ class _Day:
                 return True
         return False
 
-    def _fired_at(self, opp: Opportunity) -> float | None:
-        """When the robot was first asked for ``opp``'s task in time, if it was."""
+    def _asked_since(self, opp: Opportunity, since: float) -> float | None:
+        """When the robot was first asked for ``opp``'s task from ``since`` until the person
+        acted (a leftover: until a second after they left it), if it was."""
         end = opp.t + (1 if opp.leftover else 0)
         return min(
-            (t for t, k in self.day.dispatches if k == opp.task and opp.lower <= t < end),
+            (t for t, k in self.day.dispatches if k == opp.task and since <= t < end),
             default=None,
         )
+
+    def _fired_at(self, opp: Opportunity) -> float | None:
+        """When the robot was first asked for ``opp``'s task in time, if it was."""
+        return self._asked_since(opp, opp.lower)
 
     def _fired_in_time(self, opp: Opportunity) -> bool:
         return self._fired_at(opp) is not None
@@ -605,11 +605,7 @@ class _Day:
         """When the robot was first asked for ``opp``'s task since the object last came to
         rest before the person acted, however early that was."""
         since = max((m.end for m in self.timeline.moves(opp.obj) if m.end < opp.t), default=0.0)
-        end = opp.t + (1 if opp.leftover else 0)
-        return min(
-            (t for t, k in self.day.dispatches if k == opp.task and since <= t < end),
-            default=None,
-        )
+        return self._asked_since(opp, since)
 
     def _recue(self, rules, existing, cands, phases, action, opp) -> None:
         """A rule fired, but the person went through another phase before they acted: the
@@ -825,6 +821,16 @@ class _Day:
             )
         initial = prior.initial_state if isinstance(prior, FsmMemory) else phases[0].phase
         return FsmMemory(initial_state=initial, states=tuple(states.values()))
+
+
+def _move_location(source: str, to: str) -> str | None:
+    """The catalogue location of the task that would make a move of the person's from
+    ``source`` to ``to`` for them (fetch, put back, throw away), or None."""
+    if source == "storage" and to != "storage":
+        return BRING
+    if to in ("storage", "trash"):
+        return STORE if to == "storage" else DISCARD
+    return None
 
 
 def _entered(prior: Memory | None) -> dict[tuple[str, str], str]:
