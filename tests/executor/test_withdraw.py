@@ -42,9 +42,31 @@ def _interrupted(withdraw: bool) -> tuple[str, np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("withdraw", [True, False])
 def test_a_task_the_person_interrupts_leaves_the_arm_home_not_at_the_object(withdraw) -> None:
     reason, q, from_home = _interrupted(withdraw)
-    assert reason == "the person took or touched the cereal"
+    assert reason.startswith("the person took or touched the cereal (")
     if withdraw:
         assert np.linalg.norm(from_home) < 0.01
         assert np.abs(q - desc.Q_HOME).max() < 0.1  # the home posture, elbow included
     else:  # held where it gave up: low, at the cereal
         assert np.linalg.norm(from_home) > 0.2
+
+
+def test_an_object_the_person_takes_once_the_hand_let_go_of_it_was_handed_over() -> None:
+    """Taken as the gripper opens at its destination (its place is then 'hand', not the
+    destination), the object was delivered: the task succeeds; it is not one the person
+    took from the robot."""
+    scene = build_tabletop(seed=0)
+    policies = skill_factory(scene.skill_config())
+    ex = Executor(builtin_catalog("scenario_a"), scene.world, scene.loop, policies)
+    stream = ex.watch()
+    try:
+        task = ex.dispatch(T1)
+        for status in stream:
+            if status.phase is Phase.RUNNING and status.progress >= 0.85:  # letting go
+                scene.world.hold("cereal")
+                break
+        final = ex.wait(task.task_id, timeout=120)
+        assert final.phase is Phase.SUCCEEDED, final.reason
+    finally:
+        stream.close()
+        ex.close()
+        scene.close()

@@ -156,25 +156,58 @@ def test_grasp_is_refused_when_the_person_picks_the_object_up_meanwhile(routine_
     assert sim.world.place_of("milk") == "storage"
 
 
-def test_the_person_waits_while_the_robots_moving_gripper_is_at_what_they_want(
-    routine_a: Routine,
-) -> None:
-    """A gripper hovering over the cereal in storage (moving a few mm each tick, as while
-    it descends or closes) holds the fetch back; once it goes still the person fetches."""
-    sim = DeskSim(routine_a, "day1", 1)
+def _hover_during_fetch(routine: Routine, where: Callable[[DeskSim, float], tuple]) -> tuple:
+    """Day 1 with the robot's hand at ``where`` (given the seconds since the cereal's fetch
+    would have begun) until 3 s after that; the day's waits and the fetch, and the hover's
+    end."""
+    sim = DeskSim(routine, "day1", 1)
     hover_until = None
     while not sim.done:
         step = sim.person.queue[0][0].step if sim.person.queue else None
         current = sim.person.current
         if hover_until is None and step is not None and step.id == "fetch_cereal" and current:
-            hover_until = current.end_tick / sim.world.tick_hz + 3.0  # 3 s into the fetch's time
+            hover_until = current.end_tick / sim.world.tick_hz + 3.0
         if hover_until is not None and sim.time < hover_until:
-            x, y, z = sim.world.position("cereal")
-            sim.world.gripper = (x, y, z + 0.08 + 0.01 * (sim.world.tick % 2))
+            sim.world.gripper = where(sim, sim.time - (hover_until - 3.0))
         sim.step()
-    wait = [a for a in sim.actions if a.kind == "wait" and "cereal" in a.objects]
-    assert len(wait) == 1 and "gripper is at the cereal" in wait[0].reaction
-    fetch = _person(sim, "fetch_from_storage", "cereal")[0]
+    waits = [a for a in sim.actions if a.kind == "wait"]
+    return waits, _person(sim, "fetch_from_storage", "cereal")[0], hover_until
+
+
+def test_the_person_waits_while_the_robots_moving_gripper_is_at_what_they_want(
+    routine_a: Routine,
+) -> None:
+    """A gripper hovering over the cereal in storage (moving a few mm each tick, as while
+    it descends or closes) holds the fetch back; once it goes still the person fetches."""
+
+    def over_the_cereal(sim: DeskSim, _: float) -> tuple:
+        x, y, z = sim.world.position("cereal")
+        return (x, y, z + 0.08 + 0.01 * (sim.world.tick % 2))
+
+    waits, fetch, hover_until = _hover_during_fetch(routine_a, over_the_cereal)
+    assert len(waits) == 1 and "gripper is at the cereal" in waits[0].reaction
     # It waited out the hover and then the gripper's stillness, and no longer.
-    assert hover_until - 0.2 <= wait[0].t_end <= hover_until + 1.5 + 0.2
-    assert fetch.t_start >= wait[0].t_end - 1e-6
+    assert hover_until - 0.2 <= waits[0].t_end <= hover_until + 1.5 + 0.2
+    assert fetch.t_start >= waits[0].t_end - 1e-6
+
+
+def test_the_person_does_not_reach_across_the_robots_moving_hand(routine_a: Routine) -> None:
+    """The seated person's reach to the shelf crosses the desk towards the robot. A hand
+    moving halfway along that reach, above the desk, holds it back until it goes still; the
+    same hand moving over the trash, off the way, does not."""
+
+    def on_the_way(sim: DeskSim, _: float) -> tuple:
+        sx, sy, sz = sim.world.layout.person("seated", "", None).shoulders[1]
+        cx, cy, _ = sim.world.position("cereal")
+        return ((sx + cx) / 2, (sy + cy) / 2, 0.95 + 0.01 * (sim.world.tick % 2))
+
+    waits, fetch, hover_until = _hover_during_fetch(routine_a, on_the_way)
+    assert len(waits) == 1 and "in the way of the reach" in waits[0].reaction
+    assert hover_until - 0.2 <= waits[0].t_end <= hover_until + 1.5 + 0.2
+    assert fetch.t_start >= waits[0].t_end - 1e-6
+
+    def over_the_trash(sim: DeskSim, _: float) -> tuple:
+        return (0.45, -0.5, 0.95 + 0.01 * (sim.world.tick % 2))
+
+    waits, fetch, hover_until = _hover_during_fetch(routine_a, over_the_trash)
+    assert waits == [] and fetch.t_start < hover_until - 2.0

@@ -37,6 +37,9 @@ SETTLE_TICKS = 10  # 0.5 s at 20 Hz
 # this far (a tracker's pose noise is a few mm; a knocked object moves centimetres)
 DISTURB_DISTANCE = 0.02
 WITHDRAW_S = 8.0  # s of runtime clock the withdraw may take (about 3 s from anywhere)
+# The skill's phases after it let go of the object at its destination: the person taking it
+# then ends the task as handed over (a success), not as taken from the robot.
+_LET_GO = ("release", "retreat")
 # Rough share of the skill's time spent before each phase ends, for ``progress``.
 _SKILL_PROGRESS = {
     "approach": 0.05, "descend": 0.15, "close": 0.3, "lift": 0.4,
@@ -336,13 +339,21 @@ class Executor:
                     outcome = Outcome(True, "", self.runtime.time - t0)
             if outcome is not None:
                 return self._judge(job, outcome, before)
-            released = phase in ("release", "retreat") and self.config.success_on_release
+            released = phase in _LET_GO and self.config.success_on_release
             if outcome is None and released and self._placed(job):
                 self.runtime.hold()
                 return self._judge(job, Outcome(True, "", self.runtime.time - t0), before)
             if job.object_name in self.world.person_contacts():
                 self.runtime.hold()
-                return Phase.FAILED, f"the person took or touched the {job.object_name}"
+                if phase in _LET_GO:  # let go at its destination, then taken: handed over
+                    outcome = Outcome(True, "", self.runtime.time - t0)
+                    return self._judge(job, outcome, before, handed_over=True)
+                where = self.world.place_of(job.object_name)
+                return (
+                    Phase.FAILED,
+                    f"the person took or touched the {job.object_name} (phase {phase}, "
+                    f"the {job.object_name} at {where!r})",
+                )
             if self.runtime.time - t0 > self.config.max_task_time:
                 self.runtime.hold()
                 return Phase.FAILED, f"timeout after {self.config.max_task_time:g} s"
@@ -370,12 +381,18 @@ class Executor:
         )
 
     def _judge(
-        self, job: _Job, outcome: Outcome, before: dict[str, tuple[str, np.ndarray | None]]
+        self,
+        job: _Job,
+        outcome: Outcome,
+        before: dict[str, tuple[str, np.ndarray | None]],
+        handed_over: bool = False,
     ) -> tuple[Phase, str]:
+        """A policy's end as the task's: it succeeded if the object is at its place (or the
+        person took it from there, ``handed_over``) and nothing else was disturbed."""
         if not outcome.success:
             return Phase.FAILED, outcome.reason
         place = self.world.place_of(job.object_name)
-        if place != job.place:
+        if place != job.place and not handed_over:
             return Phase.FAILED, f"the {job.object_name} ended at {place!r}, not {job.place!r}"
         moved = [
             f"{n} {p} -> {self.world.place_of(n)}"

@@ -37,6 +37,7 @@ CHAIR_CENTRE = (0.0, 0.78)
 GRIPPER_HOME: Vec3 = (0.0, -0.053, 1.237)
 HIDDEN: Vec3 = (0.0, 6.0, -3.0)
 PERSON_REACH = 0.85  # m from the shoulder to the hand, leaning (the arm alone: 0.62)
+ARM_LENGTH = 0.62  # m, shoulder to hand along the arm
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,15 @@ def within_reach(shoulder: Vec3, target: Vec3, reach: float = PERSON_REACH) -> V
         shoulder[1] + d[1] * reach / n,
         shoulder[2] + d[2] * reach / n,
     )
+
+
+def elbow(shoulder: Vec3, hand: Vec3) -> Vec3:
+    """Where the mannequin's elbow is, the arm of :data:`ARM_LENGTH` bent downwards (straight
+    when the hand is as far as the arm reaches, or farther: leaning)."""
+    mid = [(a + b) / 2 for a, b in zip(shoulder, hand, strict=True)]
+    half = math.dist(shoulder, hand) / 2
+    drop = math.sqrt(max(0.0, (ARM_LENGTH / 2) ** 2 - half**2))
+    return (mid[0], mid[1], mid[2] - drop)
 
 
 @dataclass(frozen=True)

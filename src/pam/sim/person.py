@@ -7,6 +7,8 @@ Closed loop, at each step boundary the person looks at the world:
 * an object a step needs that the robot took away is fetched back from storage first,
   and one the robot is carrying is waited for, as is one the robot's moving gripper is at
   (reaching for it, or just letting go of it);
+* a reach that would put the person's arm where the robot's moving hand is waits until
+  the hand is still or gone (nobody reaches across a moving arm);
 * an object the robot brought that no remaining step needs is put back (undone);
 * a step whose object is gone for good (trash) is given up.
 
@@ -23,7 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from pam.day.truth import ActionRecord
-from pam.sim.layout import TRASH_CENTRE, TRASH_RIM, Vec3
+from pam.sim.layout import TRASH_CENTRE, TRASH_RIM, Vec3, elbow
 from pam.sim.routine import DayPlan, PlannedStep, Step
 from pam.sim.world import ON_DESK, World
 
@@ -70,6 +72,10 @@ ACTIVITY = {
 GRIPPER_NEAR = 0.15
 GRIPPER_STILL_S = 1.5
 GRIPPER_MOVE = 0.005  # m per tick: less is standing still
+# Nor do they reach across the moving hand: a reach waits while the arm it would put out
+# (shoulder, elbow, hand) passes this close to the hand's column, from the TCP up to
+# HAND_HEIGHT above it (the FR3's hand and wrist stand on its fingertips).
+HAND_HEIGHT = 0.15
 # Seconds of the actions the person adds when reacting to the robot (jittered ±15 %).
 REACTION_SECONDS = {"fetch_from_storage": 5.0, "put_back": 5.0, "open": 2.5}
 
@@ -176,6 +182,8 @@ class Person:
             return ("wait", f"the robot is holding the {obj}")
         if place != "hand" and self._gripper_at(obj):
             return ("wait", f"the robot's gripper is at the {obj}")
+        if self._across_the_hand(step):
+            return ("wait", "the robot's moving hand is in the way of the reach")
         if kind == "fetch_from_storage":
             if place == "storage":
                 return None
@@ -232,6 +240,29 @@ class Person:
         w = self.world
         moving = w.time - self._gripper_moved <= GRIPPER_STILL_S
         return moving and math.dist(w.gripper, w.position(name)) < GRIPPER_NEAR
+
+    def _across_the_hand(self, step: Step) -> bool:
+        """The reach ``step`` begins with would put the person's right arm within
+        :data:`GRIPPER_NEAR` of the robot's moving hand (the hand's column: the TCP and up to
+        :data:`HAND_HEIGHT` above it)."""
+        w = self.world
+        reach = self._reach(step)
+        if reach is None or w.time - self._gripper_moved > GRIPPER_STILL_S:
+            return False
+        posture = w.person.posture
+        hand = w.layout.hand_point(posture, "", reach)
+        pose = w.layout.person(posture, "", hand)
+        if not pose.visible:
+            return False
+        shoulder = pose.shoulders[1]
+        bend = elbow(shoulder, hand)
+        x, y, z = w.gripper
+        column = [(x, y, z + HAND_HEIGHT * k / 4) for k in range(5)]
+        return any(
+            _to_segment(p, a, b) < GRIPPER_NEAR
+            for p in column
+            for a, b in ((shoulder, bend), (bend, hand))
+        )
 
     # -- acting -----------------------------------------------------------------------
 
@@ -357,3 +388,12 @@ class Person:
             x, y, z = lay.resting(obj, step.ends_in or END_PLACE[kind])
             return (x, y, z + 0.04)
         return None
+
+
+def _to_segment(p: Vec3, a: Vec3, b: Vec3) -> float:
+    """Distance (m) from point ``p`` to the segment ``a``-``b``."""
+    ab = [bb - aa for aa, bb in zip(a, b, strict=True)]
+    ap = [pp - aa for aa, pp in zip(a, p, strict=True)]
+    n = sum(c * c for c in ab)
+    t = 0.0 if n == 0 else max(0.0, min(1.0, sum(u * v for u, v in zip(ab, ap, strict=True)) / n))
+    return math.dist(p, [aa + t * c for aa, c in zip(a, ab, strict=True)])

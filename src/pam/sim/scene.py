@@ -38,6 +38,7 @@ from pam.sim.layout import (
     TRASH,
     TRASH_WALL,
     Vec3,
+    elbow,
 )
 from pam.sim.routine import ObjectSpec
 from pam.sim.world import World
@@ -63,7 +64,6 @@ _SEGMENTS = {
     "shin_r": (0.05, (0.2, 0.2, 0.25, 1.0)),
 }
 LID_OPEN_RAD = 1.75
-ARM_LENGTH = 0.62  # shoulder to hand, metres
 
 
 def _look_quat(pos: Vec3, target: Vec3) -> list[float]:
@@ -314,9 +314,9 @@ class Mannequin:
         )
         segs = {"torso": (pose.pelvis, pose.neck)}
         for side, i in (("l", 0), ("r", 1)):
-            elbow = _elbow(np.asarray(pose.shoulders[i]), np.asarray(pose.hands[i]))
-            segs[f"upper_arm_{side}"] = (pose.shoulders[i], tuple(elbow))
-            segs[f"forearm_{side}"] = (tuple(elbow), pose.hands[i])
+            bend = elbow(pose.shoulders[i], pose.hands[i])
+            segs[f"upper_arm_{side}"] = (pose.shoulders[i], bend)
+            segs[f"forearm_{side}"] = (bend, pose.hands[i])
             segs[f"thigh_{side}"] = (hips[i], pose.knees[i])
             segs[f"shin_{side}"] = (pose.knees[i], pose.feet[i])
         for name, (a, b) in segs.items():
@@ -326,13 +326,6 @@ class Mannequin:
             d.mocap_quat[mid] = _segment_quat(a_, b_)
             self.model.geom_size[self._geom[name]][1] = max(0.01, np.linalg.norm(b_ - a_) / 2)
         d.mocap_pos[self._mocap["head"]] = pose.head
-
-
-def _elbow(shoulder: np.ndarray, hand: np.ndarray) -> np.ndarray:
-    mid = (shoulder + hand) / 2
-    half = np.linalg.norm(hand - shoulder) / 2
-    drop = math.sqrt(max(0.0, (ARM_LENGTH / 2) ** 2 - half**2))
-    return mid - np.array([0.0, 0.0, drop])
 
 
 class DeskScene:
