@@ -958,3 +958,35 @@ def test_a_release_reported_before_the_tracker_settled_it_is_the_cue(tmp_path):
     memory = reflector.reflect(replace(obs, events=events), None).memory
     (rule,) = [r for _, r in memory.iter_rules() if knitting.catalog.index_of(r.action) == discard]
     assert rule.meta.provenance[0].t_start_s == early.t, (rule.trigger, early)
+
+
+def test_a_new_phase_is_left_on_the_known_cue_of_the_next_one_when_nothing_announced_it(
+    tmp_path, monkeypatch
+):
+    """The memory knows the plant food's phase, entered from arriving on its own cue. A day
+    waters the plant first (a phase new to the memory), and nothing is perceived as the
+    food's phase begins: the new phase still gets a way out, on the cue the food's phase is
+    entered on elsewhere. Without it the predictor, once in the watering phase, stays there
+    for the rest of the day (measured: a day of Scenario C at F1 0.17, 0.74 frozen)."""
+    from pam.reflector import embedded
+
+    watering, (day,) = written_days(tmp_path, WATERING, 1)
+    entry = "Person takes the plant food out"
+    prior = FsmMemory(
+        initial_state="arriving",
+        states=(
+            State(id="arriving", next=(Transition(to="with_plant_food", on=entry),)),
+            State(id="with_plant_food"),
+        ),
+    )
+    announcing = embedded._Day._announcing
+
+    def unannounced_food(self, t, name, classes):
+        return None if name == "plant_food" else announcing(self, t, name, classes)
+
+    monkeypatch.setattr(embedded._Day, "_announcing", unannounced_food)
+    memory = EmbeddedReflector("fsm", watering.catalog).reflect(day.observation(), prior).memory
+    by_id = {s.id: s for s in memory.states}
+    new = [s for s in memory.states if s.id not in ("arriving", "with_plant_food", "leaving")]
+    assert [s.id for s in new] == ["with_jug"], [s.id for s in memory.states]
+    assert [(t.to, t.on) for t in by_id["with_jug"].next] == [("with_plant_food", entry)]

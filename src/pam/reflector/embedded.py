@@ -807,11 +807,17 @@ class _Day:
             states.setdefault(p.phase, State(id=p.phase, description=_describe(p)))
         for a, b in zip(phases, phases[1:], strict=False):
             st = states[a.phase]
-            if b.phase not in {t.to for t in st.next} and b.phase != a.phase and b.first:
+            if b.phase in {t.to for t in st.next} or b.phase == a.phase:
+                continue
+            if b.first:
                 meta = RuleMeta(provenance=(self._provenance(b.first, b.first.t),))
-                states[a.phase] = replace(
-                    st, next=(*st.next, Transition(to=b.phase, on=b.first.caption, meta=meta))
-                )
+                step = Transition(to=b.phase, on=b.first.caption, meta=meta)
+            else:  # nothing perceived as it began: the cue it is entered on elsewhere, so
+                # that a phase new today does not become a dead end on a day like this
+                step = next((t for s in states.values() for t in s.next if t.to == b.phase), None)
+                if step is None:
+                    continue
+            states[a.phase] = replace(st, next=(*st.next, step))
         for ph, rs in rules.items():
             ph = ph or phases[0].phase
             states[ph] = (
