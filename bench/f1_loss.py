@@ -89,14 +89,15 @@ def classify(labels, pred, raw, n_tasks, fps, near_s, has_rule) -> dict[int, dic
     return out
 
 
-def live_chain(routine, seed, n_days, root, kind, embedder, perception):
-    """Yield (d, day, run, memory) for days 1..N of ``kind``'s evolving chain, open loop."""
+def live_chain(routine, seed, n_days, root, kind, embedder, perception, order="listed"):
+    """Yield (d, day, run, memory) for days 1..N of ``kind``'s evolving chain, open loop, the
+    days in ``order`` (pam.eval.datasets.DAY_ORDERS)."""
     from pam.eval.datasets import generated_chain
     from pam.eval.runner import replay_day
     from pam.predictor.factory import make_predictor
     from pam.reflector.factory import make_reflector
 
-    chain = generated_chain(routine, n_days, seed, root, perception=perception)
+    chain = generated_chain(routine, n_days, seed, root, perception=perception, order=order)
     catalog = chain.days[0].catalog
     reflector = make_reflector(kind, catalog, embedder=embedder)
     memory = reflector.reflect(chain.training.observation(), None).memory
@@ -118,6 +119,9 @@ def main() -> int:
     parser.add_argument("--near", type=float, default=10.0, help="early/after horizon (s)")
     parser.add_argument("--captions", default="default", help="caption bank name or file")
     parser.add_argument("--per-task", action="store_true", help="also print each task's row")
+    parser.add_argument(
+        "--day-order", choices=("listed", "rotated"), default="listed", help="see pam eval"
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_f1_loss")
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -148,7 +152,7 @@ def main() -> int:
             for seed in range(args.seeds):
                 root = args.out / "days" / routine.name / perception.to_json()["captions"]
                 for d, day, run, memory in live_chain(
-                    routine, seed, args.days, root, kind, embedder, perception
+                    routine, seed, args.days, root, kind, embedder, perception, args.day_order
                 ):
                     rec = score(day, run)
                     every[d].append(rec["f1"])

@@ -34,10 +34,13 @@ CONDITIONS = "zero_shot,lit,list,fsm,fsm_frozen"
 MEMORY_CONDITIONS = ("list", "fsm", "fsm_frozen")  # the wording target is about memories
 
 
-def _eval(routine: str, bank: Path, out: Path, seeds: int, days: int, conditions: str) -> dict:
+def _eval(
+    routine: str, bank: Path, out: Path, seeds: int, days: int, conditions: str, order: str
+) -> dict:
     from pam.cli.main import main
 
     argv = ["eval", "--routine", routine, "--seeds", str(seeds), "--days", str(days)]
+    argv += ["--day-order", order]
     argv += ["--conditions", conditions, "--captions", f"default,{bank}"]
     argv += ["--compare-caption-only", "--out", str(out), "--quiet"]
     with contextlib.redirect_stdout(io.StringIO()):  # its own table; ours is below
@@ -52,6 +55,9 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--days", type=int, default=5)
     parser.add_argument("--conditions", default=CONDITIONS)
+    parser.add_argument(
+        "--day-order", choices=("listed", "rotated"), default="listed", help="see pam eval"
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "runs" / "bench_generalization")
     parser.add_argument(
         "--bank", type=Path, help="another caption bank (default: the held-out one)"
@@ -87,11 +93,15 @@ def main() -> int:
     else:
         cases = [("scenario_a", "scenario_a"), ("scenario_b", "scenario_b")]
         cases += [(r.stem.removeprefix("routine_"), str(r)) for r in routines]
-    print(f"other bank: {bank} ({name}); seeds {args.seeds}, days {args.days}")
+    print(
+        f"other bank: {bank} ({name}); seeds {args.seeds}, days {args.days} "
+        f"({args.day_order} order)"
+    )
     verdicts: list[tuple[str, bool]] = []
     for label, routine in cases:
         t0 = time.perf_counter()
-        doc = _eval(routine, bank, args.out / label, args.seeds, args.days, args.conditions)
+        out = args.out / label if args.day_order == "listed" else args.out / "rotated" / label
+        doc = _eval(routine, bank, out, args.seeds, args.days, args.conditions, args.day_order)
         aggs = doc["aggregates"]
         conds = sorted({a["condition"] for a in aggs if a["experiment"] == "main"})
         print(f"\n== {label} ({time.perf_counter() - t0:.0f} s)")

@@ -632,6 +632,14 @@ def _argument_cases() -> list[Case]:
             ("--render: width and height must be in 16..4096, got 0x0",),
         ),
         Case(
+            "eval:resumed-in-another-day-order",
+            lambda t, d: (
+                write(t, "out/day_order.txt", "rotated\n")
+                and ["eval", "--routine", "scenario_a", "--out", str(t / "out")]
+            ),
+            ("--day-order:", "'rotated' order", "resume it with --day-order rotated"),
+        ),
+        Case(
             "eval:vlm-url",
             lambda t, d: [
                 "eval",

@@ -17,6 +17,10 @@ CONDITIONS_HELP = (
 )
 
 
+# The order a run's generated days play in (--day-order), kept in its --out for resuming.
+DAY_ORDER_FILE = "day_order.txt"
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "eval",
@@ -47,6 +51,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--days", type=int, default=5, help="evaluation days (default 5)")
     p.add_argument("--seeds", type=int, default=3, help="seeds (default 3; the paper uses 10)")
+    p.add_argument(
+        "--day-order",
+        choices=("listed", "rotated"),  # pam.eval.datasets.DAY_ORDERS
+        default="listed",
+        help="which of the routine's day variants each generated day plays: 'listed' "
+        "(default) the routine's days list as written, for every seed; 'rotated' starts "
+        "seed s's days s places into the list, so that over as many seeds as the list is "
+        "long every day plays every variant, and the day-by-day curve measures the memory, "
+        "not the list's order (the shipped routines go from calm to fast)",
+    )
     p.add_argument("--conditions", help=CONDITIONS_HELP)
     p.add_argument(
         "--transfer-from", help="source routine for the transfer experiment (appendix D.2)"
@@ -243,9 +257,19 @@ def run(args: argparse.Namespace) -> int:
             raise CliError(f"--days-dir: {exc}") from None
     out: Path = check_output(args.out, "--out", folder=True)
     try:  # an earlier run's records, which this run resumes from
-        load_records(out / "records.jsonl")
+        resumed = bool(load_records(out / "records.jsonl"))
     except DataFileError as exc:
         raise CliError(f"--out: {exc}") from None
+    order_file = out / DAY_ORDER_FILE
+    if routine is not None:  # generated days: resume only in the order they were drawn
+        # (a run from before the option played the days as listed)
+        before = order_file.read_text().strip() if order_file.exists() else None
+        before = before or ("listed" if resumed else None)
+        if before is not None and before != args.day_order:
+            raise CliError(
+                f"--day-order: {out} holds a run whose days play in the {before!r} order; "
+                f"resume it with --day-order {before}, or choose another --out"
+            )
     vlm = {}
     if backend == "vlm":
         from pam.vlm.chat import VlmConfig
@@ -280,9 +304,12 @@ def run(args: argparse.Namespace) -> int:
         vlm=vlm,
         closed_loop=args.closed_loop,
         gate=args.gate,
+        day_order=args.day_order,
     )
     jobs = args.jobs if args.jobs is not None else default_jobs(plan)
     out.mkdir(parents=True, exist_ok=True)  # inputs all checked: the first write
+    if routine is not None:
+        order_file.write_text(args.day_order + "\n")
     bar = _progress(plan.total_days(), args.quiet)
     start = time.perf_counter()
     try:
@@ -394,6 +421,7 @@ def _write(out: Path, args, backend: str, variants, render, timing: dict) -> int
         "transfer_from": args.transfer_from,
         "change_on": args.change_on,
         "change_variant": args.variant,
+        "day_order": args.day_order,
         "closed_loop": args.closed_loop,
         "gate": args.gate,
         "backend": backend,

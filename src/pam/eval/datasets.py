@@ -3,8 +3,17 @@
 A generated chain is a training day (the paper's first visited day, from which the
 memory is built) plus days 1..N, with the routine's day variants and the evaluation's
 perception noise; seed ``s`` gives the same days every time, so a run that resumes finds
-them already written. A folder of recorded days uses ``day_00`` as the training day if
-present, else its first day (then also an evaluation day, which the report says).
+them already written.
+
+Which variant each day plays (``DAY_ORDERS``): 'listed', the default, plays the routine's
+``days`` list as written for every seed; 'rotated' starts seed ``s``'s days ``s`` places
+into the list, so that over as many seeds as the list has entries every day index plays
+every variant once. The routines list their days from the routine as written (the training
+day's variant) to the fastest day, so in the listed order a day's index and its difficulty
+go together, and day 5 against day 1 measures the days as much as the memory (measured on
+Scenario B, 10 seeds: the memory frozen after the training day scores 0.85 on day 1 and
+0.73 on day 5). The rotated order separates the two, and also shows what the listed order
+hides: a memory that met the variants in another order.
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from pam.sim.routine import Routine, load_routine
 EVAL_NOISE = REALISTIC_NOISE
 EVAL_PERCEPTION = Perception(EVAL_NOISE)
 TRAINING_SEED_OFFSET = 1000
+DAY_ORDERS = ("listed", "rotated")
 
 
 @dataclass(frozen=True)
@@ -54,12 +64,22 @@ class DaySpec:
 
 
 def chain_specs(
-    routine: Routine, n_days: int, seed: int, root: Path, variants: list[str] | None = None
+    routine: Routine,
+    n_days: int,
+    seed: int,
+    root: Path,
+    variants: list[str] | None = None,
+    order: str = "listed",
 ) -> tuple[DaySpec, tuple[DaySpec, ...]]:
-    """The training day and days 1..N of seed ``seed`` under ``root/seed_<s>``."""
+    """The training day and days 1..N of seed ``seed`` under ``root/seed_<s>``: the
+    ``variants`` given, else the routine's ``days`` in ``order`` (:data:`DAY_ORDERS`). The
+    training day is always the list's first variant."""
+    if order not in DAY_ORDERS:
+        raise ValueError(f"day order must be one of {', '.join(DAY_ORDERS)}, got {order!r}")
     base = Path(root) / f"seed_{seed}"
+    shift = seed if order == "rotated" else 0
     names = [
-        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d)
+        variants[(d - 1) % len(variants)] if variants else routine.day_variant(d + shift)
         for d in range(1, n_days + 1)
     ]
     training = DaySpec(base / "training", 1, seed + TRAINING_SEED_OFFSET, routine.day_variant(1))
@@ -78,12 +98,14 @@ def ensure_day(
     if spec.path.exists():
         try:
             loaded = load_day(spec.path, check_frames=render is not None)
-            if (loaded.rendered or render is None) and loaded.meta.get(
-                "perception"
-            ) == perception.to_json():
+            if (
+                (loaded.rendered or render is None)
+                and loaded.meta.get("perception") == perception.to_json()
+                and loaded.truth.annotation.get("variant") == spec.variant
+            ):
                 return loaded
         except DayFormatError:
-            pass  # an older or broken folder, or other perception: write it again
+            pass  # an older or broken folder, other perception or variant: write it again
         shutil.rmtree(spec.path)
     generate_day(
         routine,
@@ -106,11 +128,12 @@ def generated_chain(
     perception: Perception = EVAL_PERCEPTION,
     render: RenderConfig | None = None,
     variants: list[str] | None = None,
+    order: str = "listed",
 ) -> DayChain:
-    """Generate (or reuse) ``root/seed_<s>/{training,days}/day_NN``."""
+    """Generate (or reuse) ``root/seed_<s>/{training,days}/day_NN`` (see :func:`chain_specs`)."""
     if not isinstance(routine, Routine):
         routine = load_routine(routine)
-    training, days = chain_specs(routine, n_days, seed, root, variants)
+    training, days = chain_specs(routine, n_days, seed, root, variants, order)
     return DayChain(
         training=ensure_day(routine, training, perception=perception, render=render),
         days=tuple(ensure_day(routine, d, perception=perception, render=render) for d in days),

@@ -85,6 +85,9 @@ class EvalPlan:
     # (``pam.predictor.gate``); the baselines without a model (LIT) or with their own
     # change detector (event-driven) are left as they are.
     gate: bool = False
+    # Which variant each generated day plays (pam.eval.datasets.DAY_ORDERS); the routine
+    # change's days keep the listed order up to the change.
+    day_order: str = "listed"
 
     # -- the chains ----------------------------------------------------------------------
 
@@ -104,7 +107,7 @@ class EvalPlan:
             assert self.change is not None
             names = self.change.day_variants(routine, self.days)
         root = self.root(routine, perception, key.change)
-        training, days = chain_specs(routine, self.days, key.seed, root, names)
+        training, days = chain_specs(routine, self.days, key.seed, root, names, self.day_order)
         return routine, perception, training, days
 
     def closed_root(self, routine, perception, condition: str, seed: int) -> Path:
