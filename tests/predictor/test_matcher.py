@@ -303,3 +303,28 @@ def test_the_same_words_after_an_object_turned_into_another_state_do_not_match()
     # No change of state seen (or another object's): nothing says it was not the moment.
     assert with_signature(0.9, emptied, frozenset({"flask:hand>near_person"})) == 0.9
     assert with_signature(0.9, emptied, frozenset({"lamp:state>on"})) == 0.9
+
+
+def test_a_rule_asked_for_again_by_a_later_alternative_is_as_fresh_as_that(embedder):
+    """'sits down or opens the laptop', both in the window, the first worded as the cue is:
+    the best match is the earlier event; with ``fresh`` the later alternative that still
+    matches is the rule's event (its cue came last)."""
+    rule = Rule(
+        "Person sits down at the desk or Person opens the laptop",
+        "Pick up the cereal and place it next to the person.",
+    )
+    matcher = TriggerMatcher(ListMemory(rules=(rule,)), embedder=embedder, vocab=VOCAB)
+    window = events(
+        [
+            "Person sits down at the desk",
+            "Person looks around",
+            "The person opens the laptop computer",
+        ]
+    )
+    (best,) = matcher.match_rules(window)
+    (fresh,) = matcher.match_rules(window, fresh=DEFAULT_THRESHOLD)
+    assert best.caption_index == 0 and best.cue == "Person sits down at the desk"
+    assert fresh.caption_index == 2 and fresh.cue == "Person opens the laptop"
+    assert DEFAULT_THRESHOLD <= fresh.score < best.score
+    (unmatched,) = matcher.match_rules(window[:2], fresh=DEFAULT_THRESHOLD)
+    assert unmatched.caption_index == 0  # the later event matches nothing: the best it is

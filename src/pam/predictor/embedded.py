@@ -363,7 +363,8 @@ class EmbeddedPredictor:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
         # task -> (its cue's time, nearness of its phase, score), and why
         found: dict[int, tuple[tuple[float, int, float], str]] = {}
-        matches = self._matcher.match_rules(recent, self._sigs(recent))
+        fresh = self.config.threshold if self._memory is not None else None
+        matches = self._matcher.match_rules(recent, self._sigs(recent), fresh)
         for pos, ((state, _, rule), m) in enumerate(zip(self._matcher.rules, matches, strict=True)):
             index = self.catalog.index_of(rule.action)
             if index is None or m.caption_index < 0:

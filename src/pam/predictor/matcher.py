@@ -218,12 +218,18 @@ class TriggerMatcher:
         return any(c.signature for c in (*self._rule_cues, *self._trans_cues))
 
     def match_rules(
-        self, events: Sequence[SceneEvent], signatures: Sequence[frozenset[str]] | None = None
+        self,
+        events: Sequence[SceneEvent],
+        signatures: Sequence[frozenset[str]] | None = None,
+        fresh: float | None = None,
     ) -> list[CueMatch]:
         """For every rule, in memory order, its best cue and event. ``signatures``: what
-        changed around each event (aligned with ``events``), when known."""
+        changed around each event (aligned with ``events``), when known. ``fresh``: of a
+        rule's alternatives that match at least this well, the one whose event came last
+        (a rule asked for again by a later alternative is as fresh as that), not the one
+        that matches best."""
         keys = [(s, i) for s, i, _ in self.rules]
-        return self._best(self._rule_cues, self._rule_vecs, keys, events, signatures)
+        return self._best(self._rule_cues, self._rule_vecs, keys, events, signatures, fresh)
 
     def match_transitions(
         self, events: Sequence[SceneEvent], signatures: Sequence[frozenset[str]] | None = None
@@ -239,6 +245,7 @@ class TriggerMatcher:
         keys: list[tuple[Any, int]],
         events: Sequence[SceneEvent],
         signatures: Sequence[frozenset[str]] | None = None,
+        fresh: float | None = None,
     ) -> list[CueMatch]:
         if not events or not cues:
             return [CueMatch(s, i, "", "", -1, VETOED) for s, i in keys]
@@ -256,13 +263,18 @@ class TriggerMatcher:
                 for j, cap in enumerate(profiles):
                     if conflict(mine, cap):
                         scores[k, j] = VETOED
+
+        def rank(m: CueMatch) -> tuple[bool, int, float]:
+            latest = fresh is not None and m.score >= fresh
+            return (latest, m.caption_index if latest else 0, m.score)
+
         best: dict[tuple[Any, int], CueMatch] = {}
         for k, cue in enumerate(cues):
             # Later captions win ties: the most recent evidence is the one to act on.
             j = len(captions) - 1 - int(np.argmax(scores[k, ::-1]))
             cand = CueMatch(cue.state, cue.index, cue.text, captions[j], j, float(scores[k, j]))
             key = (cue.state, cue.index)
-            if key not in best or cand.score > best[key].score:
+            if key not in best or rank(cand) > rank(best[key]):
                 best[key] = cand
         return [best[k] for k in keys]
 
