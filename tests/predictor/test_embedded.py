@@ -143,6 +143,22 @@ def test_a_fired_task_stays_due_as_long_as_its_evidence_says_and_the_scene_agree
     assert set(got[5 + 25 + 4 :]) == {NO_ACT}
 
 
+def test_a_cue_older_than_the_person_ever_waited_fires_nothing():
+    """The person acted 2 s after the cue on the day the rule was learnt: with the slack, the
+    rule fires for 5 s after the cue, though the cue stays in the window for longer."""
+    from pam.memory import ListMemory
+    from pam.predictor.embedded import HOLD_SLACK_S
+    from pam.predictor.window import WINDOW_S
+
+    lst = ListMemory(rules=(_rule_seen_for("Person pushes the bowl aside", T5, 2.0),))
+    events = [ev(5, "Person pushes the empty bowl aside")]
+    got = _day(EmbeddedPredictor(CAT, lst), events, lambda t: _scene(t, "desk"), 20)
+    last = 5 + int(2.0 + HOLD_SLACK_S)
+    assert last < 5 + WINDOW_S  # the cue is still in the window after that
+    assert set(got[5 : last + 1]) == {T5}
+    assert set(got[last + 1 :]) == {NO_ACT}
+
+
 def test_a_held_task_is_released_when_the_person_starts_doing_it():
     from pam.memory import ListMemory
 

@@ -36,7 +36,10 @@ see it in its frames, while all of these hold (``_Due``):
   what changed around it (the same words about an object that turned into another state
   than the cue's are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
-A released task is not held again on a cue older than its release. Candidates are ranked
+The same bound holds for a rule whose cue is still in the window: a rule with provenance
+does not fire on a cue older than that. By then the person had acted on every day it
+records; a robot that starts now (after a task that kept it busy, say) races them for the
+object. A released task is not held again on a cue older than its release. Candidates are ranked
 by the time of their cue, the most recent first (the freshest need, as the paper's labels
 rank overlapping windows), then, on one cue, the task whose evidence says the person did it
 soonest after it (the earliest deadline), then by score.
@@ -370,6 +373,9 @@ class EmbeddedPredictor:
             if index is None or m.caption_index < 0:
                 continue
             cue_t = recent[m.caption_index].t
+            span = self._spans.get(pos, 0.0)
+            if span > 0 and window.t - cue_t > span:
+                continue  # later than the person ever waited: they are about to act
             near = self._nearness(state, cue_t)
             if near is None or m.score < near[1]:
                 continue
