@@ -612,6 +612,35 @@ def test_a_posture_the_tracker_did_not_see_change_is_no_cue(tmp_path):
     assert not work._posture_unseen(sat)
 
 
+def test_an_event_about_an_object_the_tracker_saw_untouched_is_no_cue(tmp_path):
+    """'Person unscrews the thermos' reported while the tracker sees the thermos resting on
+    the desk, untouched for seconds around it, has nothing behind it (an invented report):
+    never a cue. The real reports about it (the drinks, the put-down) and a report about
+    nothing the tracker follows are cues as before."""
+    from pam.reflector.embedded import _Day
+
+    knitting, (day,) = knitting_days(tmp_path, 5)
+    obs = day.observation()
+    last_sip = max(a.t_end for a in day.truth.actions if a.kind == "drink")
+    bogus = SceneEvent(
+        t=last_sip + 10.0,
+        caption="Person unscrews the thermos",
+        kind="open",
+        actor="person",
+        objects=("thermos",),
+    )
+    obs = replace(obs, events=tuple(sorted((*obs.events, bogus), key=lambda e: e.t)))
+    work = _Day(EmbeddedReflector("fsm", knitting.catalog), obs)
+    (opp,) = [o for o in work.opportunities() if o.task == 1]
+    assert bogus not in work.cues(opp)
+    assert work.cues(opp)  # the real ones are still there
+    assert work._objects_unseen(bogus)
+    drinks = [e for e in obs.events if e.kind in ("drink_start", "drink_end")]
+    assert drinks and not any(work._objects_unseen(e) for e in drinks)
+    sat = next(e for e in obs.events if e.kind == "sit_down")
+    assert not work._objects_unseen(sat)
+
+
 # A painting session written for this test: the palette is worked on after the brushes; on
 # some days the person also busies themselves with it as they arrive, before sitting down.
 PAINTING = """

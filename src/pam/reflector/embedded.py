@@ -31,7 +31,9 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    never an event of taking, fetching, putting back or throwing away (the robot may
    pre-empt those; read from the event's structured kind, else from its words, and from
    the tracker: a transport that ends as the event is reported), never a sitting down or
-   standing up whose change of posture the tracker did not see (a misreport), and not one
+   standing up whose change of posture the tracker did not see (a misreport), never one
+   about objects the tracker follows of which it saw none change or in hand around it (a
+   report with nothing behind it: an invented event, which no other day repeats), and not one
    in which the person is busy with the rule's own object (same-object triggers are
    forbidden; letting go of it, as after using it, is allowed for putting it away). The
    rule goes into the phase in which its cue occurred. Its provenance spans from the cue to the moment help stopped being
@@ -327,6 +329,21 @@ class _Day:
             return False
         return not any(x.startswith("posture>") for x in self.timeline.signature(e.t))
 
+    def _objects_unseen(self, e: SceneEvent) -> bool:
+        """Whether ``e`` is about objects the tracker follows and it saw none of them change
+        around it (picked up, let go, moved, touched, turned into another state) nor in the
+        person's hands: a report with nothing behind it (an invented event, or one about the
+        wrong object), which another day will not repeat."""
+        if not self.day.states:
+            return False
+        named = set(self.profile(e).objects)
+        tracked = {self.vocab.key(n): n for n in self.timeline.objects}
+        seen = [tracked[k] for k in named if k in tracked]
+        if not seen:
+            return False
+        sig = self.timeline.signature(e.t)
+        return not any(x.split(":", 1)[1 if x.startswith("hold:") else 0] in seen for x in sig)
+
     def _busy_with(self, name: str, e: SceneEvent) -> bool:
         """Whether the person is busy with ``name`` as ``e`` is reported (holding it, and not
         letting go of it just then: releasing an object is not being in motion with it)."""
@@ -357,7 +374,7 @@ class _Day:
                 lo -= LETGO_SLACK_S
             if not lo <= e.t < hi + 1e-9:
                 continue
-            if self._preemptable(e) or self._posture_unseen(e):
+            if self._preemptable(e) or self._posture_unseen(e) or self._objects_unseen(e):
                 continue
             if about and (bringing or self._busy_with(opp.obj, e)):
                 continue
