@@ -159,6 +159,27 @@ def test_a_cue_older_than_the_person_ever_waited_fires_nothing():
     assert set(got[last + 1 :]) == {NO_ACT}
 
 
+def test_the_robot_bringing_what_a_cue_fetches_stands_for_the_fetch():
+    """A rule cued on the person fetching the cereal: on a day the robot brought the
+    cereal instead, its delivery is that moment (the person's fetch is never seen)."""
+    from pam.memory import ListMemory
+    from pam.perception import RobotOutcome
+
+    lst = ListMemory(rules=(_rule_seen_for("Person fetches the cereal from storage", T2, 8.0),))
+    p = EmbeddedPredictor(CAT, lst)
+
+    def at(t, outcome):
+        robot = (RobotOutcome(10.0, T1, CAT[T1].action, outcome),)
+        return p.predict(Observation(t=t, robot=robot)).task_index
+
+    assert at(12.0, "succeeded") == T2
+    p.reset()
+    assert at(12.0, "failed") == NO_ACT
+    p.reset()
+    # The person fetching it still cues the rule as before.
+    assert tick(p, 12.0, [ev(10.0, "Person grabs the cereal from the shelf")]).task_index == T2
+
+
 def test_a_held_task_is_released_when_the_person_starts_doing_it():
     from pam.memory import ListMemory
 

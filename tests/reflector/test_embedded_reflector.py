@@ -641,6 +641,72 @@ def test_an_event_about_an_object_the_tracker_saw_untouched_is_no_cue(tmp_path):
     assert not work._objects_unseen(sat)
 
 
+# Jam on toast, written for this test: the jar is fetched, then, after a pause in which
+# nothing is perceived, the knife.
+TOAST = """
+format: pam.routine/v1
+name: toast_test
+description: Jam on toast.
+catalog:
+  name: toast_test
+  tasks:
+    - {id: J1, action: Pick up the jar and place it next to the person.}
+    - {id: J2, action: Pick up the knife and place it next to the person.}
+tick_hz: 10
+jitter: 0.0
+robot: {reach_s: 2.0, carry_s: 3.0}
+objects:
+  - {name: jar, start: storage, shape: cylinder, size: [0.04, 0.06], color: [0.7, 0.1, 0.2], at: [-0.2, 0.2]}
+  - {name: knife, start: storage, shape: box, size: [0.01, 0.09, 0.005], color: [0.8, 0.8, 0.8], at: [0.2, 0.2]}
+phases:
+  - name: breakfast
+    steps:
+      - {id: enter, do: enter, duration: 4}
+      - {id: sit_down, do: sit_down, duration: 3}
+      - {id: settle, do: idle, duration: 8, activity: sitting still}
+      - {id: fetch_jar, do: fetch_from_storage, object: jar, duration: 5}
+      - {id: pause, do: idle, duration: 10, activity: looking at the toast}
+      - {id: fetch_knife, do: fetch_from_storage, object: knife, duration: 5}
+      - {id: spread, do: use, object: knife, duration: 15}
+      - {id: stand_up, do: stand_up, duration: 3}
+      - {id: leave, do: leave, duration: 4}
+annotations:
+  J1: {from: {kind: sit_down}}
+  J2: {from: {kind: fetch_from_storage, object: jar}}
+variants:
+  day1: {description: The only day.}
+days: [day1]
+"""
+
+
+@pytest.mark.parametrize("kind", ["fsm", "list"])
+def test_a_bring_with_nothing_perceived_since_the_last_fetch_is_cued_on_that_fetch(tmp_path, kind):
+    """Between the jar's fetch and the knife's only a pause: no event the robot could not
+    pre-empt. The knife is cued on the jar's fetch (the predictor reads the robot bringing
+    the jar as that moment), not left without a rule."""
+    toast, (day,) = written_days(tmp_path, TOAST, 5)
+    # The fetch reported in words that say so (the predictor reads a cue's words only).
+    obs = day.observation()
+    obs = replace(
+        obs,
+        events=tuple(
+            replace(e, caption="Person grabs the jar from the shelf")
+            if e.kind == "fetch_from_storage" and e.objects == ("jar",)
+            else e
+            for e in obs.events
+        ),
+    )
+    memory = EmbeddedReflector(kind, toast.catalog).reflect(obs, None).memory
+    knife = [r for _, r in memory.iter_rules() if r.action == toast.catalog[1].action]
+    assert knife, memory
+    (rule,) = knife
+    fetch = next(a for a in day.truth.actions if a.objects == ("jar",))
+    assert all(fetch.t_start <= p.t_start_s <= fetch.t_end + 3.0 for p in rule.meta.provenance), (
+        rule
+    )
+    assert "jar" in rule.trigger.lower()
+
+
 # A painting session written for this test: the palette is worked on after the brushes; on
 # some days the person also busies themselves with it as they arrive, before sitting down.
 PAINTING = """

@@ -36,6 +36,11 @@ see it in its frames, while all of these hold (``_Due``):
   what changed around it (the same words about an object that turned into another state
   than the cue's are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
+A cue of the person fetching an object is also met when the robot brought that object
+next to the person (a succeeded task in the window's robot outcomes): the robot's help
+removes the person's fetch, and the reflector cues a bring on a fetch only where nothing
+else was perceived before it.
+
 The same bound holds for a rule whose cue is still in the window: a rule with provenance
 does not fire on a cue older than that. By then the person had acted on every day it
 records; a robot that starts now (after a task that kept it busy, say) races them for the
@@ -73,6 +78,7 @@ HOLD_MAX_S = 60.0
 _DOING = frozenset({"take", "store", "trash"})
 # Event classes that begin no activity: where the person is, and letting go of something.
 _NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
+BRING = "next to the person"  # a catalogue location: the task brings its object
 
 
 def hold_span(rule: Rule) -> float:
@@ -360,9 +366,35 @@ class EmbeddedPredictor:
                 del self._due[k]
                 self._released[k] = window.t
 
+    def _handed(self, window: Observation) -> list[tuple[float, str]]:
+        """(when, object key) of what the robot brought next to the person in the window."""
+        out = []
+        for o in window.robot:
+            if o.outcome == "succeeded" and 0 <= o.task_index < len(self.catalog):
+                task = self.catalog[o.task_index]
+                if task.location == BRING:
+                    out.append((o.t, task.object))
+        return out
+
+    def _brought(self, rule: Rule, handed: list[tuple[float, str]]) -> tuple[float, str] | None:
+        """The latest of ``handed`` that stands for one of ``rule``'s cues: a cue of the
+        person taking an object (fetching it) is met when the robot brought it instead
+        (the reflector writes such a cue only where nothing else was seen; see
+        ``pam.reflector.embedded``). (when, the cue), or None."""
+        best = None
+        for clause in rule.clauses:
+            prof = self._matcher.cue_profile(clause)
+            if "take" not in prof.groups or prof.by_robot:
+                continue
+            for t, key in handed:
+                if key in prof.objects and (best is None or t > best[0]):
+                    best = (t, clause)
+        return best
+
     def _decide(self, recent: list[SceneEvent], window: Observation) -> Prediction:
         observation = recent[-1].caption if recent else "Nothing new happened in the last seconds."
-        if not recent and not self._due:
+        handed = self._handed(window) if self._memory is not None else []
+        if not recent and not self._due and not handed:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
         # task -> (its cue's time, nearness of its phase, score), and why
         found: dict[int, tuple[tuple[float, int, float], str]] = {}
@@ -370,19 +402,34 @@ class EmbeddedPredictor:
         matches = self._matcher.match_rules(recent, self._sigs(recent), fresh)
         for pos, ((state, _, rule), m) in enumerate(zip(self._matcher.rules, matches, strict=True)):
             index = self.catalog.index_of(rule.action)
-            if index is None or m.caption_index < 0:
+            if index is None:
                 continue
-            cue_t = recent[m.caption_index].t
+            hit = None
+            if m.caption_index >= 0:
+                hit = (
+                    recent[m.caption_index].t,
+                    m.score,
+                    f"'{m.caption}' matches the cue '{m.cue}'",
+                )
+            brought = self._brought(rule, handed) if handed else None
+            if brought is not None and (
+                hit is None or hit[1] < self.config.threshold or brought[0] > hit[0]
+            ):
+                why = f"the robot brought what the cue '{brought[1]}' fetches"
+                hit = (brought[0], self.config.threshold, why)
+            if hit is None:
+                continue
+            cue_t, score, said = hit
             span = self._spans.get(pos, 0.0)
             if span > 0 and window.t - cue_t > span:
                 continue  # later than the person ever waited: they are about to act
             near = self._nearness(state, cue_t)
-            if near is None or m.score < near[1]:
+            if near is None or score < near[1]:
                 continue
             # On one cue, the task the person did soonest after it comes first.
-            key = (cue_t, -near[0], -self._spans.get(pos, 0.0), m.score)
+            key = (cue_t, -near[0], -self._spans.get(pos, 0.0), score)
             if index not in found or key > found[index][0]:
-                why = f"{near[2]}: '{m.caption}' matches the cue '{m.cue}' ({m.score:.2f})"
+                why = f"{near[2]}: {said} ({score:.2f})"
                 found[index] = (key, why)
             self._hold(index, cue_t, self._spans.get(pos, 0.0), window, pos)
         self._withdrawn(recent, matches, window)

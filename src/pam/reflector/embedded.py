@@ -36,7 +36,10 @@ dispatches and outcomes, and the person's feedback. Then it writes the next memo
    report with nothing behind it: an invented event, which no other day repeats), and not one
    in which the person is busy with the rule's own object (same-object triggers are
    forbidden; letting go of it, as after using it, is allowed for putting it away). The
-   rule goes into the phase in which its cue occurred. Its provenance spans from the cue to the moment help stopped being
+   rule goes into the phase in which its cue occurred. To bring something when no valid
+   event was perceived since the last fetch, the report of that fetch is the cue, where a
+   task of the robot's brings what it fetched: the predictor reads the robot bringing it as
+   the same moment (``_Day._handed_over``). Its provenance spans from the cue to the moment help stopped being
    useful (the person acted; for a leftover, the person left), which bounds how long the
    predictor keeps the task due after its cue.
 4. **Updates**: a rule whose action the person still did themselves, with no dispatch of
@@ -404,6 +407,38 @@ class _Day:
         ]
         return own + [c for c in cands if c not in own]
 
+    def _handed_over(self, opp: Opportunity) -> list[SceneEvent]:
+        """To bring something when nothing valid was perceived since the last fetch: the
+        reports of that fetch, when a task of the robot's brings what it fetched. A fetch is
+        no cue of its own (the robot may make it, and the report is then not seen), but
+        the predictor reads the robot's delivery of that object as the same moment
+        (``pam.predictor.embedded``), so the cue holds whoever fetches it."""
+        if self.catalog[opp.task].location != BRING or opp.lower <= 0:
+            return []
+        key = self.vocab.key(opp.obj)
+        fetches = [
+            (self.vocab.key(n), m)
+            for n in self.timeline.objects
+            if self.vocab.key(n) != key and self.r.task_of(n, BRING) is not None
+            for m in self.timeline.moves(n)
+            if abs(m.start - opp.lower) < 1e-6
+        ]
+        out = [
+            e
+            for fetched, m in fetches
+            for e in self.events
+            if m.start - 1.0 <= e.t <= min(m.end + REPORT_SLACK_S, opp.t - ROBOT_LEAD_S)
+            and "take" in profile_text(e.caption, self.vocab).groups  # as the predictor reads it
+            and fetched in self.profile(e).objects
+            and key not in self.profile(e).objects
+            and not self._objects_unseen(e)
+        ]
+        if out:
+            self.notes.append(
+                f"{self.catalog[opp.task].id} at {opp.t:.0f}s: cued on the fetch before it"
+            )
+        return sorted(out, key=lambda e: e.t, reverse=True)
+
     def _used_with(self, opp: Opportunity) -> set[str]:
         """The objects the person used a fetched object with, as it was held (named with it
         in the events reported then: what they poured it into, say)."""
@@ -535,7 +570,7 @@ class _Day:
             known |= set(prior.state_ids)
         for opp in self.opportunities():
             tid = self.catalog[opp.task].id
-            cands = self.preferred(opp, phases)
+            cands = self.preferred(opp, phases) or self._handed_over(opp)
             if not cands:
                 self.notes.append(f"{tid} at {opp.t:.0f}s: no valid cue")
                 continue
