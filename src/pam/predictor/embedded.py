@@ -78,7 +78,6 @@ HOLD_MAX_S = 60.0
 _DOING = frozenset({"take", "store", "trash"})
 # Event classes that begin no activity: where the person is, and letting go of something.
 _NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
-BRING = "next to the person"  # a catalogue location: the task brings its object
 
 
 def hold_span(rule: Rule) -> float:
@@ -372,7 +371,7 @@ class EmbeddedPredictor:
         for o in window.robot:
             if o.outcome == "succeeded" and 0 <= o.task_index < len(self.catalog):
                 task = self.catalog[o.task_index]
-                if task.location == BRING:
+                if destination(task.location) == "near_person":
                     out.append((o.t, task.object))
         return out
 

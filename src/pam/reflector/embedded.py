@@ -344,8 +344,9 @@ class _Day:
         seen = [tracked[k] for k in named if k in tracked]
         if not seen:
             return False
-        sig = self.timeline.signature(e.t)
-        return not any(x.split(":", 1)[1 if x.startswith("hold:") else 0] in seen for x in sig)
+        # 'hold:jug', 'jug:hand>desk', 'jug:touch+', 'jug:state>empty' are all about the jug
+        about = {x.removeprefix("hold:").split(":")[0] for x in self.timeline.signature(e.t)}
+        return not about & set(seen)
 
     def _busy_with(self, name: str, e: SceneEvent) -> bool:
         """Whether the person is busy with ``name`` as ``e`` is reported (holding it, and not
