@@ -159,6 +159,68 @@ def test_a_cue_older_than_the_person_ever_waited_fires_nothing():
     assert set(got[last + 1 :]) == {NO_ACT}
 
 
+def _bowl_day(p, looks, events, until, step=0.5):
+    """Task index per tick 0..until; the tracker reports every ``step`` s, the bowl's
+    visible state ``looks(t)``, the person seated with nothing in hand."""
+    from pam.perception import ObjectSeen, SceneState
+
+    reports = [
+        SceneState(
+            t=k * step,
+            posture="seated",
+            objects=(ObjectSeen("bowl", "desk", state=looks(k * step)),),
+        )
+        for k in range(int(until / step) + 1)
+    ]
+    out = []
+    for t in range(until + 1):
+        states = tuple(s for s in reports if t - 15 <= s.t <= t)
+        seen = tuple(e for e in events if t - 9 < e.t <= t)
+        out.append(
+            p.predict(Observation(t=t, events=seen, state=states[-1], states=states)).task_index
+        )
+    return out
+
+
+def test_a_state_change_nobody_reported_stands_for_a_cue_that_saw_it():
+    """The rule's cue saw the bowl turn empty. On a day the report of the last spoonful is
+    missed, the tracker's bowl turning empty fires the rule once the new state has held
+    SILENT_HOLD_S; a glitch of the tracker does not, nor does a change whose event was
+    reported (its words decide)."""
+    from pam.memory import ListMemory
+    from pam.predictor.embedded import SILENT_HOLD_S
+    from pam.predictor.gate import GatedPredictor
+
+    rule = _rule_seen_for("Person eats the last spoonful", T5, 20.0)
+    prov = replace(rule.meta.provenance[0], signature=("bowl:state>empty", "bowl:touch-"))
+    lst = ListMemory(rules=(replace(rule, meta=replace(rule.meta, provenance=(prov,))),))
+
+    def emptied(t):
+        return "empty" if t >= 10 else "cereal with milk"
+
+    got = _bowl_day(EmbeddedPredictor(CAT, lst), emptied, [], 30)
+    first = 10 + int(SILENT_HOLD_S)
+    assert set(got[:first]) == {NO_ACT}
+    assert set(got[first:30]) == {T5}  # then held as the rule's evidence says
+    # Behind a gate, which asks only on news: the predictor wakes it when the change has held.
+    gated = GatedPredictor(EmbeddedPredictor(CAT, lst))
+    assert _bowl_day(gated, emptied, [], 30)[: first + 5] == got[: first + 5]
+    assert gated.reasons["wake"] == 1
+
+    # A tracker's glitch: empty for a second and a half, then back.
+    def glitch(t):
+        return "empty" if 10 <= t < 11.5 else "cereal with milk"
+
+    assert set(_bowl_day(EmbeddedPredictor(CAT, lst), glitch, [], 30)) == {NO_ACT}
+    # Reported in other words than the cue's: the event decides, and it does not match.
+    said = [ev(10.5, "Person lifts the bowl to look at it")]
+    assert set(_bowl_day(EmbeddedPredictor(CAT, lst), emptied, said, 30)) == {NO_ACT}
+    # Without a signature the rule has nothing to compare the change with.
+    assert set(_bowl_day(EmbeddedPredictor(CAT, ListMemory(rules=(rule,))), emptied, [], 30)) == {
+        NO_ACT
+    }
+
+
 def test_the_robot_bringing_what_a_cue_fetches_stands_for_the_fetch():
     """A rule cued on the person fetching the cereal: on a day the robot brought the
     cereal instead, its delivery is that moment (the person's fetch is never seen)."""

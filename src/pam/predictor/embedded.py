@@ -36,6 +36,13 @@ see it in its frames, while all of these hold (``_Due``):
   what changed around it (the same words about an object that turned into another state
   than the cue's are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
+A cue whose provenance saw an object turn into a visible state ('bowl:state>empty') is
+also met by the tracker seeing that object turn into that state when no event about the
+object was reported around it (perception misses reports; the scene state still shows the
+change): once the new state has held ``SILENT_HOLD_S``, the change counts as the cue, at
+the ordinary threshold, from the time it happened. A change that did not last that long is
+a tracker's glitch. ``wake_at`` tells a gate in front when such a change will be ripe.
+
 A cue of the person fetching an object is also met when the robot brought that object
 next to the person (a succeeded task in the window's robot outcomes): the robot's help
 removes the person's fetch, and the reflector cues a bring on a fetch only where nothing
@@ -62,7 +69,13 @@ from pam.memory.model import FsmMemory, ListMemory, Memory, Rule, split_clauses
 from pam.perception import Observation, SceneEvent
 from pam.perception.timeline import SETTLE_S, SIGNATURE_AFTER_S, SIGNATURE_BEFORE_S, Timeline
 from pam.predictor.cues import CueProfile, Vocabulary, profile_event, profile_text
-from pam.predictor.matcher import DEFAULT_THRESHOLD, VETOED, TriggerMatcher
+from pam.predictor.matcher import (
+    DEFAULT_THRESHOLD,
+    VETOED,
+    TriggerMatcher,
+    cue_signatures,
+    with_signature,
+)
 from pam.predictor.prediction import Prediction
 from pam.predictor.safety import destination
 from pam.predictor.window import WINDOW_S
@@ -74,10 +87,19 @@ STRONG_THRESHOLD = 0.8
 # (events are reported up to 3 s late), and never longer than HOLD_MAX_S after its cue.
 HOLD_SLACK_S = 3.0
 HOLD_MAX_S = 60.0
+# An object's visible state seen to change with no event about it reported (the report
+# was missed) stands for a cue that recorded that change once the new state has held this
+# long: past the settling of the tracker, and past the reports that come a little late.
+SILENT_HOLD_S = SIGNATURE_AFTER_S + SETTLE_S
 # Event classes in which the person does a task's move themselves.
 _DOING = frozenset({"take", "store", "trash"})
 # Event classes that begin no activity: where the person is, and letting go of something.
 _NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
+
+
+def _turned(signature: frozenset[str]) -> bool:
+    """Whether a signature saw an object turn into another visible state."""
+    return any(":state>" in x for x in signature)
 
 
 def hold_span(rule: Rule) -> float:
@@ -168,6 +190,11 @@ class EmbeddedPredictor:
         self._due: dict[int, _Due] = {}  # fired tasks that may stay due
         self._released: dict[int, float] = {}  # task -> when its hold last ended
         self._spans: dict[int, float] = {}  # rule position -> its hold span
+        # rule position -> (cue, its signature) of the cues that saw an object change state
+        self._state_cues: dict[int, list[tuple[str, frozenset[str]]]] = {}
+        # unreported state changes: (when, 'object:state>new', what changed around it)
+        self._silent: list[tuple[float, str, frozenset[str]]] = []
+        self._wake: float | None = None  # when a pending unreported change will have held
         self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
         self._left: tuple[str | None, float] = (None, -math.inf)  # phase last left, and when
         self._entries: dict[str, tuple[str, ...]] = {}  # phase -> the cues that enter it
@@ -186,6 +213,12 @@ class EmbeddedPredictor:
             self._memory = memory
             self._matcher.set_memory(memory if memory is not None else generic_memory(self.catalog))
             self._spans = {k: hold_span(r) for k, (_, _, r) in enumerate(self._matcher.rules)}
+            self._state_cues = {}
+            for k, (_, _, r) in enumerate(self._matcher.rules):
+                pairs = zip(r.clauses, cue_signatures(r.clauses, r.meta), strict=True)
+                found = [(c, sig) for c, sig in pairs if _turned(sig)]
+                if found:
+                    self._state_cues[k] = found
             self._due.clear()
             self._next = (
                 {st.id: frozenset(t.to for t in st.next) for st in memory.states}
@@ -229,6 +262,7 @@ class EmbeddedPredictor:
             if window.state is not None:
                 self.vocab.add(o.name for o in window.state.objects)
             self._signatures = self._changes(window, recent)
+            self._silent = self._silent_changes(window)
             if isinstance(self._memory, FsmMemory):
                 self._follow_transitions([e for e in recent if e.t > self._last_t])
             self._release(window, [e for e in recent if e.t > self._last_t])
@@ -259,6 +293,70 @@ class EmbeddedPredictor:
             out[id(e)] = self._sig_cache.get(key) or self._fresh.get(key, frozenset())
         self._fresh.clear()
         return out
+
+    def _silent_changes(self, window: Observation) -> list[tuple[float, str, frozenset[str]]]:
+        """The objects' visible state changes in the window that no event reported since a
+        little before them is about (the report was missed), once the new state has held
+        ``SILENT_HOLD_S``: (when, the change's token, what changed around it). Only when a
+        rule's cue recorded such a change. A change that has not held that long yet sets
+        ``wake_at``."""
+        self._wake = None
+        if not self._state_cues or not window.states:
+            return []
+        lo = window.t - self.config.window_s
+        timeline = Timeline(
+            [s for s in window.states if s.t >= lo - SIGNATURE_BEFORE_S - 2 * SETTLE_S]
+        )
+        wanted = {x for cues in self._state_cues.values() for _, sig in cues for x in sig}
+        out = []
+        for name, changes in timeline.looks.items():
+            key = self.vocab.key(name)
+            ends = [t for t, _ in changes[2:]] + [math.inf]
+            for (_, was), (t, now), end in zip(changes, changes[1:], ends, strict=False):
+                token = f"{name}:state>{now}"
+                if was == now or not now or t <= lo or token not in wanted:
+                    continue
+                if end - t < SILENT_HOLD_S:
+                    continue  # it did not last: a tracker's glitch
+                if any(
+                    e.t >= t - SIGNATURE_BEFORE_S and key in profile_event(e, self.vocab).objects
+                    for e in window.events
+                ):
+                    continue  # reported: the cue is matched on that event's words
+                if window.t - t < SILENT_HOLD_S - 1e-6:
+                    due = t + SILENT_HOLD_S
+                    self._wake = due if self._wake is None else min(self._wake, due)
+                    continue
+                out.append((t, token, timeline.signature(t)))
+        return out
+
+    @property
+    def wake_at(self) -> float | None:
+        """When this predictor's answer may change with nothing new in its input: a state
+        change it saw that no event reported, once it has held ``SILENT_HOLD_S`` (a gate in
+        front asks it again then; ``pam.predictor.gate``). None when nothing is pending."""
+        return self._wake
+
+    def _silent_hit(self, pos: int) -> tuple[float, float, str] | None:
+        """The latest unreported state change that stands for one of rule ``pos``'s cues: the
+        cue saw the same object turn into the same state (and nothing the signatures
+        disagree on). (when, the ordinary threshold as its score, why), or None."""
+        best = None
+        for clause, sig in self._state_cues.get(pos, ()):
+            turned = {x for x in sig if ":state>" in x}
+            for t, token, seen in self._silent:
+                if token not in turned or not turned <= seen:
+                    continue
+                if with_signature(self.config.threshold, sig, seen) <= VETOED:
+                    continue
+                if best is None or t > best[0]:
+                    what = ", ".join(sorted(turned))
+                    best = (
+                        t,
+                        self.config.threshold,
+                        f"unreported {what}, as at the cue '{clause}'",
+                    )
+        return best
 
     def _sigs(self, events: list[SceneEvent]) -> list[frozenset] | None:
         if not self._signatures:
@@ -393,7 +491,7 @@ class EmbeddedPredictor:
     def _decide(self, recent: list[SceneEvent], window: Observation) -> Prediction:
         observation = recent[-1].caption if recent else "Nothing new happened in the last seconds."
         handed = self._handed(window) if self._memory is not None else []
-        if not recent and not self._due and not handed:
+        if not recent and not self._due and not handed and not self._silent:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
         # task -> (its cue's time, nearness of its phase, score), and why
         found: dict[int, tuple[tuple[float, int, float], str]] = {}
@@ -416,6 +514,8 @@ class EmbeddedPredictor:
             ):
                 why = f"the robot brought what the cue '{brought[1]}' fetches"
                 hit = (brought[0], self.config.threshold, why)
+            if self._silent and (hit is None or hit[1] < self.config.threshold):
+                hit = self._silent_hit(pos) or hit
             if hit is None:
                 continue
             cue_t, score, said = hit

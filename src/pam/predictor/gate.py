@@ -28,6 +28,9 @@ What counts as new (``Reason``; the first that holds is the tick's reason):
   window cannot make a rule fire, and NO_ACT stands.)
 - ``blind``: the window has no tracker report, so a change could go unseen (frames
   only, or a captioner with no tracker): every such tick goes to the model.
+- ``wake``: the wrapped predictor said its answer may change by now with nothing new in
+  its input (its ``wake_at``: the embedded backend, after a state change that no event
+  reported, once that change has held long enough to act on).
 - ``heartbeat``: ``max_skip_s`` has passed since the last call (off by default).
 
 Two things a gate might try to guess it leaves to the model: whether a new event is close
@@ -76,6 +79,7 @@ Reason = Literal[
     "phase",
     "evidence",
     "blind",
+    "wake",
     "heartbeat",
 ]
 REASONS: tuple[str, ...] = Reason.__args__  # type: ignore[attr-defined]
@@ -254,6 +258,9 @@ class GatedPredictor:
             return "phase"
         if not last.is_no_act and not self._evidence <= set(keys):
             return "evidence"
+        wake = getattr(self.inner, "wake_at", None)
+        if isinstance(wake, float) and self._last_t < wake <= window.t + 1e-6:
+            return "wake"
         skip = self.config.max_skip_s
         if skip is not None and window.t - self._last_t >= skip:
             return "heartbeat"
