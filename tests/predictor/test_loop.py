@@ -90,6 +90,35 @@ def test_dispatches_once_and_not_again_while_running():
     assert outcomes == [(10.0, 1, "accepted"), (14.0, 1, "succeeded"), (15.0, 1, "accepted")]
 
 
+def test_a_task_the_person_usually_does_before_the_robot_gets_there_is_not_started():
+    """The rule's evidence: the person fetched the milk 5 s after the cue. A robot that
+    needs 6 s to hold the milk would race them: the task is decided (and scored) but not
+    started; a robot that needs 3 s starts it, and so does a loop with no lead set."""
+    from pam.memory.model import Provenance, RuleMeta
+
+    prov = Provenance(day=1, t_start_s=20.0, t_end_s=25.0, cue="Person starts pouring cereal")
+    memory = ListMemory(rules=(Rule("Person starts pouring cereal", MILK, RuleMeta((prov,))),))
+    cue = SceneEvent(
+        t=10.0, caption="Person begins to pour the cereal into the bowl", actor="person"
+    )
+
+    def first_tick(lead):
+        ex, inputs = FakeExecutor(), TickInputs()
+        loop = PredictorLoop(
+            CAT, EmbeddedPredictor(CAT, memory), inputs, executor=ex, start_lead_s=lead
+        )
+        inputs.set_state(state())
+        inputs.add_event(cue)
+        return loop.tick(11.0), ex
+
+    d, ex = first_tick(6.0)
+    assert d.task_index == 1 and not d.dispatched and ex.calls == []
+    assert "too late to start" in d.veto and "by 15 s" in d.veto
+    for lead in (3.0, 0.0):
+        d, ex = first_tick(lead)
+        assert d.dispatched and ex.calls == [(MILK, 1)]
+
+
 def test_safety_blocks_held_and_satisfied_objects():
     ex = FakeExecutor()
     loop, inputs, _ = make_loop(ex)

@@ -29,6 +29,7 @@ def config_from_args(args: argparse.Namespace) -> PredictorServiceConfig:
         unhealthy_after=args.unhealthy_after,
         max_ticks=args.max_ticks,
         gate=args.gate,
+        start_lead_s=args.start_lead,
         tick_delay_s=args.tick_delay,
         zenoh=zenoh_config_from_args(args),
     )
@@ -96,6 +97,15 @@ def register(services: argparse._SubParsersAction) -> None:
         "--gate",
         action="store_true",
         help="ask the backend only on ticks that bring something new (pam.predictor.gate)",
+    )
+    p.add_argument(
+        "--start-lead",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="seconds the robot needs from dispatch to holding the object; a task the memory's "
+        "evidence says the person does themselves sooner is not started (default 0: start "
+        "every task)",
     )
     p.add_argument("--max-ticks", type=int, metavar="N", help="stop after N ticks (tests)")
     # Test-only (hidden): a slow backend stand-in for the lockstep tests.

@@ -27,6 +27,9 @@ class PredictorServiceConfig:
     unhealthy_after: int = 5  # consecutive backend errors before the liveliness token is withdrawn
     max_ticks: int | None = None  # stop after this many ticks (tests, CI)
     gate: bool = False  # ask the backend only on ticks with news (pam.predictor.gate)
+    # s from dispatch until the robot holds the object: a task the person usually does
+    # themselves sooner is not started (pam.predictor.loop); 0 starts every task.
+    start_lead_s: float = 0.0
     # Test-only: wall seconds slept before each decision, a slow backend stand-in (lockstep
     # must decide the same windows however slow the predictor is).
     tick_delay_s: float = 0.0
@@ -52,6 +55,8 @@ class PredictorServiceConfig:
                 raise ValueError(f"{name} must be HOST:PORT, got {addr!r}")
         if self.unhealthy_after < 1:
             raise ValueError(f"unhealthy_after must be at least 1, got {self.unhealthy_after}")
+        if not 0 <= self.start_lead_s <= 120:
+            raise ValueError(f"start_lead_s must be in [0, 120], got {self.start_lead_s}")
         if not 0 <= self.tick_delay_s <= 60:
             raise ValueError(f"tick_delay_s must be in [0, 60], got {self.tick_delay_s}")
         if self.max_ticks is not None and self.max_ticks < 1:

@@ -213,7 +213,8 @@ class PredictorService:
                 ),
             ]
             loop = PredictorLoop(self.catalog, self.predictor, self.inputs, executor=executor,
-                                 on_decision=lambda r: self._publish(session, r))  # fmt: skip
+                                 on_decision=lambda r: self._publish(session, r),
+                                 start_lead_s=c.start_lead_s)  # fmt: skip
             threads = []
             if c.memory_addr:
                 threads.append(

@@ -40,6 +40,8 @@ from pam.v1 import decision_pb2
 # The services robot_sim waits for in lockstep (each declares pam/<robot>/lockstep/<name>).
 LOCKSTEP_PARTICIPANTS = ("camera", "predictor", "executor")
 PG_SCHEMES = ("postgresql", "postgres")
+# s from a dispatch until the physical arm holds the object (see ``Stack.lead_args``)
+PHYSICAL_START_LEAD_S = 6.0
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,12 @@ class Stack:
     def gate_args(self) -> list[str]:
         return ["--gate"] if self.cfg.gate else []
 
+    def lead_args(self) -> list[str]:
+        """The physical arm holds the object about 6 s after a dispatch from its home pose
+        (the grasp closes 6.3 s after it for Scenario A's T1): the predictor does not start a
+        task the person usually does sooner (``PredictorLoop.start_lead_s``)."""
+        return ["--start-lead", str(PHYSICAL_START_LEAD_S)] if self.cfg.arm == "physical" else []
+
     def rrd(self, desk: Desk) -> Path:
         """The dashboard's recording of one robot."""
         return self.cfg.out / f"demo{desk.suffix}.rrd"
@@ -229,7 +237,7 @@ class Stack:
         procs = [
             Proc(n("executor"), pam_cmd("serve", "executor", "--addr", eaddr, "--world", "robot_sim", *self.arm_args(), "--scenario", d.routine, *self.zargs(d)), L / f"{n('executor')}.log", "listening"),
             Proc(n("camera"), pam_cmd("serve", "camera", "--source", "zenoh", "--record-dir", str(c.out / f"recordings{d.suffix}"), "--catalog", d.routine, *self.zargs(d)), L / f"{n('camera')}.log"),
-            Proc(n("predictor"), pam_cmd("serve", "predictor", "--routine", d.routine, "--memory-addr", self.maddr(i), "--memory-user", d.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.zargs(d)), L / f"{n('predictor')}.log", "running"),
+            Proc(n("predictor"), pam_cmd("serve", "predictor", "--routine", d.routine, "--memory-addr", self.maddr(i), "--memory-user", d.user, "--memory-name", c.name, "--executor-addr", eaddr, *self.backend_args(), *self.gate_args(), *self.lead_args(), *self.zargs(d)), L / f"{n('predictor')}.log", "running"),
         ]  # fmt: skip
         if c.dashboard:
             procs.append(Proc(n("dashboard"), pam_cmd("dashboard", "--save", str(self.rrd(d)), "--routine", d.routine, "--memory", self.maddr(i), "--user", d.user, "--name", c.name, *self.zargs(d)), L / f"{n('dashboard')}.log"))  # fmt: skip

@@ -102,6 +102,14 @@ def _turned(signature: frozenset[str]) -> bool:
     return any(":state>" in x for x in signature)
 
 
+def soonest_span(rule: Rule) -> float:
+    """The shortest span from a cue to the person acting that ``rule``'s provenance
+    records (how soon after its cue the person may do the task themselves); 0 without
+    provenance."""
+    spans = [p.t_end_s - p.t_start_s for p in (rule.meta.provenance if rule.meta else ())]
+    return min(spans, default=0.0)
+
+
 def hold_span(rule: Rule) -> float:
     """How long after its cue ``rule``'s task stays due at most: the longest span from a cue
     to the person acting that its provenance records, plus slack; 0 without provenance."""
@@ -190,6 +198,7 @@ class EmbeddedPredictor:
         self._due: dict[int, _Due] = {}  # fired tasks that may stay due
         self._released: dict[int, float] = {}  # task -> when its hold last ended
         self._spans: dict[int, float] = {}  # rule position -> its hold span
+        self._soonest: dict[int, float] = {}  # rule position -> its soonest span
         # rule position -> (cue, its signature) of the cues that saw an object change state
         self._state_cues: dict[int, list[tuple[str, frozenset[str]]]] = {}
         # unreported state changes: (when, 'object:state>new', what changed around it)
@@ -213,6 +222,7 @@ class EmbeddedPredictor:
             self._memory = memory
             self._matcher.set_memory(memory if memory is not None else generic_memory(self.catalog))
             self._spans = {k: hold_span(r) for k, (_, _, r) in enumerate(self._matcher.rules)}
+            self._soonest = {k: soonest_span(r) for k, (_, _, r) in enumerate(self._matcher.rules)}
             self._state_cues = {}
             for k, (_, _, r) in enumerate(self._matcher.rules):
                 pairs = zip(r.clauses, cue_signatures(r.clauses, r.meta), strict=True)
@@ -494,7 +504,7 @@ class EmbeddedPredictor:
         if not recent and not self._due and not handed and not self._silent:
             return Prediction.no_act(observation=observation, reasoning="no recent events")
         # task -> (its cue's time, nearness of its phase, score), and why
-        found: dict[int, tuple[tuple[float, int, float], str]] = {}
+        found: dict[int, tuple[tuple[float, int, float], str, float | None]] = {}
         fresh = self.config.threshold if self._memory is not None else None
         matches = self._matcher.match_rules(recent, self._sigs(recent), fresh)
         for pos, ((state, _, rule), m) in enumerate(zip(self._matcher.rules, matches, strict=True)):
@@ -529,7 +539,7 @@ class EmbeddedPredictor:
             key = (cue_t, -near[0], -self._spans.get(pos, 0.0), score)
             if index not in found or key > found[index][0]:
                 why = f"{near[2]}: {said} ({score:.2f})"
-                found[index] = (key, why)
+                found[index] = (key, why, self._start_by(pos, cue_t))
             self._hold(index, cue_t, self._spans.get(pos, 0.0), window, pos)
         self._withdrawn(recent, matches, window)
         rank = {k: v[0] for k, v in found.items()}
@@ -541,13 +551,24 @@ class EmbeddedPredictor:
         order = sorted(rank, key=lambda k: rank[k], reverse=True)
         top = order[0]
         if top in found:
-            why = found[top][1]
+            _, why, start_by = found[top]
         else:
             due = self._due[top]
             why = f"still due {window.t - due.cue_t:.0f} s after a cue at {due.cue_t:.0f} s"
+            start_by = self._start_by(due.rule, due.cue_t)
         return Prediction(
-            observation=observation, reasoning=why, task_index=top, alternatives=tuple(order[1:])
+            observation=observation,
+            reasoning=why,
+            task_index=top,
+            alternatives=tuple(order[1:]),
+            start_by=start_by,
         )
+
+    def _start_by(self, pos: int, cue_t: float) -> float | None:
+        """When the person may do rule ``pos``'s task themselves at the soonest, after a
+        cue at ``cue_t`` (``soonest_span``); None without provenance."""
+        soonest = self._soonest.get(pos, 0.0)
+        return cue_t + soonest if soonest > 0 else None
 
     def _nearness(self, state: str | None, cue_t: float) -> tuple[int, float, str] | None:
         """Whether a rule of phase ``state`` may fire on a cue seen at ``cue_t``: how near
@@ -605,4 +626,5 @@ __all__ = [
     "EmbeddedPredictor",
     "generic_memory",
     "hold_span",
+    "soonest_span",
 ]

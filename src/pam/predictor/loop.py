@@ -97,6 +97,7 @@ class PredictorLoop:
         executor: Dispatcher | None = None,
         on_decision: Callable[[DecisionRecord], None] | None = None,
         backoff_ticks: int = 5,
+        start_lead_s: float = 0.0,
     ) -> None:
         self.catalog = catalog
         self.predictor = predictor
@@ -105,6 +106,12 @@ class PredictorLoop:
         self.executor = executor
         self.on_decision = on_decision
         self.backoff_ticks = backoff_ticks
+        # s from dispatch until the robot has the object in hand: a task that the person
+        # usually does themselves sooner than that (``Prediction.start_by``) is not started,
+        # as the robot would race them for the object. 0: every task is started.
+        if start_lead_s < 0:
+            raise ValueError(f"start_lead_s must not be negative, got {start_lead_s}")
+        self.start_lead_s = start_lead_s
         self._running: int | None = None
         self._running_id: str | None = None
         self._backoff = 0
@@ -153,7 +160,10 @@ class PredictorLoop:
         ok = 0 <= index < len(self.catalog)
         action = self.catalog[index].action if ok else ""
         dispatched, veto, error = False, decision.veto, p.error
-        if decision.dispatch and self.executor is not None:
+        late = self._too_late(decision, t)
+        if late is not None:
+            veto = late
+        elif decision.dispatch and self.executor is not None:
             if self._backoff > 0:
                 self._backoff -= 1
                 veto = "the executor was unreachable; backing off"
@@ -174,6 +184,19 @@ class PredictorLoop:
         if self.on_decision:
             self.on_decision(record)
         return record
+
+    def _too_late(self, decision: Decision, t: float) -> str | None:
+        """Why the decided task is not started (the person usually does it before the robot
+        could get there), or None."""
+        p = decision.prediction
+        if not decision.dispatch or self.start_lead_s <= 0 or p.start_by is None:
+            return None
+        if decision.chosen != p.task_index or t + self.start_lead_s <= p.start_by:
+            return None
+        return (
+            f"too late to start: the person usually does it by {p.start_by:.0f} s, and the "
+            f"robot needs {self.start_lead_s:.0f} s to get there"
+        )
 
     def _dispatch(
         self, index: int, action: str, reason: str, error: str | None

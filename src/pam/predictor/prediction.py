@@ -49,6 +49,12 @@ class Prediction:
     # candidates, like the embedded one): the decision step falls back on them when the
     # hard safety rules veto ``task_index``. Empty for backends that answer one task.
     alternatives: tuple[int, ...] = ()
+    # The latest time (the window's clock) at which starting ``task_index`` still comes
+    # before the person usually does it themselves, by the backend's evidence (the embedded
+    # one: the soonest the person acted after such a cue, from the rule's provenance); None
+    # when the backend does not know. ``PredictorLoop`` does not start a task that its
+    # robot cannot reach by then (``start_lead_s``).
+    start_by: float | None = field(default=None, compare=False)
 
     @property
     def is_no_act(self) -> bool:
