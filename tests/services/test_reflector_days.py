@@ -168,3 +168,30 @@ def test_a_recording_on_another_host_is_fetched_over_the_bus(sim_day: Path, tmp_
         s.session = bus
         assert s.fetched(msg(2, "/camera-host/recordings/day_02"), tmp_path) is None
     assert "day 2: /camera-host/recordings/day_02 is not on this host" in caplog.text
+
+
+def test_a_task_decided_but_not_started_in_time_counts_as_asked() -> None:
+    """The predictor decided a task and held it back (the person usually does it before the
+    arm could get there): the reflection reads it as asked, once per run of such ticks, so
+    the arm's speed does not make the memory broaden a rule that fired in time."""
+    from pam.predictor.loop import TOO_LATE
+
+    svc = service("embedded")
+
+    def decide(t, task, *, dispatched=False, veto=""):
+        time = common_pb2.SimTime(day=2, t_s=t)
+        svc._on_decision(
+            decision_pb2.Decision(time=time, task_index=task, dispatched=dispatched, veto=veto)
+        )
+
+    late = f"{TOO_LATE}: the person usually does it by 30 s"
+    for t in (20.0, 21.0, 22.0):
+        decide(t, 2, veto=late)
+    decide(23.0, 2, veto="the person is holding or touching the cereal")  # not an ask
+    decide(40.0, 2, veto=late)  # a later run: another ask
+    decide(50.0, 4, dispatched=True)
+    assert svc._decisions[2] == [
+        (20.0, 2, "dispatched"),
+        (40.0, 2, "dispatched"),
+        (50.0, 4, "accepted"),
+    ]

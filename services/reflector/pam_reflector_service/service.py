@@ -37,6 +37,7 @@ from pam.day.transfer import TransferError, fetch_day
 from pam.memory import diff
 from pam.memory.store import MemoryKey, MemoryStore, NotFound, StoreError, VersionConflict
 from pam.perception import RobotOutcome
+from pam.predictor.loop import TOO_LATE
 from pam.sim.routine import load_routine
 from pam.threads import run_together
 from pam.v1 import decision_pb2
@@ -53,7 +54,10 @@ class ReflectorService:
         self.catalog = load_routine(config.routine).catalog
         camera = config.days_from == "camera"
         self.days = DayJoin(config.join_wait_s if camera else 0.0)
-        self._decisions: dict[int, list[tuple[float, int]]] = {}
+        # day -> (t, task, outcome): 'accepted' when dispatched, 'dispatched' (what the robot
+        # would have done) when the predictor decided it but did not start it in time
+        self._decisions: dict[int, list[tuple[float, int, str]]] = {}
+        self._held_back: dict[tuple[int, int], float] = {}  # (day, task) -> its latest such tick
         self._lock = threading.Lock()
         self.reflected = 0
         self.reflector = self._make_reflector()
@@ -74,9 +78,24 @@ class ReflectorService:
         return EmbeddedReflector(c.kind, self.catalog)
 
     def _on_decision(self, msg: decision_pb2.Decision) -> None:
+        """Keep what the robot was asked to do: each dispatch, and the first tick of a task
+        the predictor decided but did not start, as the person usually does it before the
+        arm could (``pam.predictor.loop.TOO_LATE``). That rule fired in time: the arm's speed
+        is no reason to change it."""
         if msg.dispatched:
-            with self._lock:
-                self._decisions.setdefault(msg.time.day, []).append((msg.time.t_s, msg.task_index))
+            kind = "accepted"
+        elif msg.veto.startswith(TOO_LATE):
+            kind = "dispatched"
+        else:
+            return
+        t, k = msg.time.t_s, msg.task_index
+        with self._lock:
+            if kind == "dispatched":  # one ask per run of such ticks
+                before = self._held_back.get((msg.time.day, k))
+                self._held_back[(msg.time.day, k)] = t
+                if before is not None and t - before <= 1.5:
+                    return
+            self._decisions.setdefault(msg.time.day, []).append((t, k, kind))
 
     def reflect_day(self, end: decision_pb2.DayEnd) -> bool:
         """Reflect one finished day; False when it must be retried later."""
@@ -102,8 +121,8 @@ class ReflectorService:
         with self._lock:
             decisions = self._decisions.pop(end.time.day, [])
         robot = tuple(
-            RobotOutcome(t, k, self.catalog[k].action, "accepted")
-            for t, k in sorted(decisions)
+            RobotOutcome(t, k, self.catalog[k].action, kind)
+            for t, k, kind in sorted(decisions)
             if 0 <= k < len(self.catalog)
         )
         store = RemoteMemoryStore(

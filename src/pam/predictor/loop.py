@@ -85,6 +85,11 @@ class LatestTick:
         return t, skipped
 
 
+# The veto of a task decided but not started (``PredictorLoop.start_lead_s``): System 2
+# asked in time, so the reflector counts it as asked (``pam_reflector_service``).
+TOO_LATE = "too late to start"
+
+
 class PredictorLoop:
     """One decision per tick; dispatches through ``executor`` when the safety rules allow."""
 
@@ -194,7 +199,7 @@ class PredictorLoop:
         if decision.chosen != p.task_index or t + self.start_lead_s <= p.start_by:
             return None
         return (
-            f"too late to start: the person usually does it by {p.start_by:.0f} s, and the "
+            f"{TOO_LATE}: the person usually does it by {p.start_by:.0f} s, and the "
             f"robot needs {self.start_lead_s:.0f} s to get there"
         )
 
