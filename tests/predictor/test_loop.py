@@ -117,6 +117,17 @@ def test_a_task_the_person_usually_does_before_the_robot_gets_there_is_not_start
     for lead in (3.0, 0.0):
         d, ex = first_tick(lead)
         assert d.dispatched and ex.calls == [(MILK, 1)]
+    # Another task due on the same cue, that the person did 30 s after it, goes instead.
+    later = Provenance(day=1, t_start_s=20.0, t_end_s=50.0, cue="Person starts pouring cereal")
+    memory = ListMemory(
+        rules=(
+            *memory.rules,
+            Rule("Person starts pouring cereal", CAT[2].action, RuleMeta((later,))),
+        )
+    )
+    d, ex = first_tick(6.0)
+    assert d.task_index == 2 and d.dispatched and ex.calls == [(CAT[2].action, 2)]
+    assert "too late to start" in d.veto
 
 
 def test_safety_blocks_held_and_satisfied_objects():

@@ -174,7 +174,7 @@ def test_a_task_decided_but_not_started_in_time_counts_as_asked() -> None:
     """The predictor decided a task and held it back (the person usually does it before the
     arm could get there): the reflection reads it as asked, once per run of such ticks, so
     the arm's speed does not make the memory broaden a rule that fired in time."""
-    from pam.predictor.loop import TOO_LATE
+    from pam.predictor.step import TOO_LATE
 
     svc = service("embedded")
 

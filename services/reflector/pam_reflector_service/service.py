@@ -37,7 +37,7 @@ from pam.day.transfer import TransferError, fetch_day
 from pam.memory import diff
 from pam.memory.store import MemoryKey, MemoryStore, NotFound, StoreError, VersionConflict
 from pam.perception import RobotOutcome
-from pam.predictor.loop import TOO_LATE
+from pam.predictor.step import TOO_LATE
 from pam.sim.routine import load_routine
 from pam.threads import run_together
 from pam.v1 import decision_pb2

@@ -85,11 +85,6 @@ class LatestTick:
         return t, skipped
 
 
-# The veto of a task decided but not started (``PredictorLoop.start_lead_s``): System 2
-# asked in time, so the reflector counts it as asked (``pam_reflector_service``).
-TOO_LATE = "too late to start"
-
-
 class PredictorLoop:
     """One decision per tick; dispatches through ``executor`` when the safety rules allow."""
 
@@ -112,8 +107,8 @@ class PredictorLoop:
         self.on_decision = on_decision
         self.backoff_ticks = backoff_ticks
         # s from dispatch until the robot has the object in hand: a task that the person
-        # usually does themselves sooner than that (``Prediction.start_by``) is not started,
-        # as the robot would race them for the object. 0: every task is started.
+        # usually does themselves sooner than that is not started (``decide``). 0: every
+        # task is started.
         if start_lead_s < 0:
             raise ValueError(f"start_lead_s must not be negative, got {start_lead_s}")
         self.start_lead_s = start_lead_s
@@ -156,7 +151,11 @@ class PredictorLoop:
         skipped to get here) goes into the record."""
         self._now = t
         decision = decide(
-            self.predictor, self.safety, self.inputs.window(t), running_task=self._running
+            self.predictor,
+            self.safety,
+            self.inputs.window(t),
+            running_task=self._running,
+            start_lead_s=self.start_lead_s,
         )
         self.last_decision = decision
         p = decision.prediction
@@ -165,10 +164,7 @@ class PredictorLoop:
         ok = 0 <= index < len(self.catalog)
         action = self.catalog[index].action if ok else ""
         dispatched, veto, error = False, decision.veto, p.error
-        late = self._too_late(decision, t)
-        if late is not None:
-            veto = late
-        elif decision.dispatch and self.executor is not None:
+        if decision.dispatch and self.executor is not None:
             if self._backoff > 0:
                 self._backoff -= 1
                 veto = "the executor was unreachable; backing off"
@@ -189,19 +185,6 @@ class PredictorLoop:
         if self.on_decision:
             self.on_decision(record)
         return record
-
-    def _too_late(self, decision: Decision, t: float) -> str | None:
-        """Why the decided task is not started (the person usually does it before the robot
-        could get there), or None."""
-        p = decision.prediction
-        if not decision.dispatch or self.start_lead_s <= 0 or p.start_by is None:
-            return None
-        if decision.chosen != p.task_index or t + self.start_lead_s <= p.start_by:
-            return None
-        return (
-            f"{TOO_LATE}: the person usually does it by {p.start_by:.0f} s, and the "
-            f"robot needs {self.start_lead_s:.0f} s to get there"
-        )
 
     def _dispatch(
         self, index: int, action: str, reason: str, error: str | None

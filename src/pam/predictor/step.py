@@ -8,7 +8,7 @@ would have produced on the same inputs.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pam.memory.catalog import NO_ACT
 from pam.perception import Observation
@@ -37,12 +37,19 @@ class Decision:
         return self.chosen if self.dispatch else NO_ACT
 
 
+# The veto of a task not started because the person usually does it before the robot
+# could get there (``decide``'s ``start_lead_s``): System 2 asked in time, and the
+# reflector service counts it as asked.
+TOO_LATE = "too late to start"
+
+
 def decide(
     predictor: TaskPredictor,
     safety: SafetyFilter,
     window: Observation,
     *,
     running_task: int | None = None,
+    start_lead_s: float = 0.0,
 ) -> Decision:
     """The decision for ``window``: the backend's prediction under the hard safety rules.
 
@@ -52,11 +59,24 @@ def decide(
     ``alternatives`` that they allow is chosen instead. A backend that raises, or answers
     something other than a Prediction, breaks its contract: the tick is NO_ACT with an
     ``internal`` error, logged, and the next tick asks the backend again.
+
+    ``start_lead_s`` (the live stack's: the seconds its robot needs to get hold of an
+    object): a predicted task that the backend says the person usually does before then
+    (``Prediction.start_by``) is vetoed as ``TOO_LATE``, and an alternative may go instead.
     """
     prediction = _predict(predictor, window)
     facts = SceneFacts.of(window.state, running_task)
     checked = safety.check(prediction, facts)
     chosen = prediction.task_index
+    start_by = prediction.start_by
+    late = start_by is not None and start_lead_s > 0 and window.t + start_lead_s > start_by
+    if checked.dispatch and late:
+        checked = replace(
+            checked,
+            dispatch=False,
+            veto=f"{TOO_LATE}: the person usually does it by {start_by:.0f} s, and the "
+            f"robot needs {start_lead_s:.0f} s to get there",
+        )
     if not checked.dispatch and checked.veto is not None:
         # The best task is vetoed: the next one the backend found due may go instead.
         chosen = next(
