@@ -13,18 +13,21 @@ from pathlib import Path
 from pam.day import load_day
 from pam.eval.metrics import Occurrence, first_fires, frame_metrics, mean_delay
 from pam.memory.catalog import NO_ACT
+from pam.predictor.step import TOO_LATE
 from pam.v1 import decision_pb2
 
 
 def score_day(day_dir: Path, decisions: dict[int, decision_pb2.Decision]) -> dict:
     """Per-frame metrics of one closed-loop day: the system's output is the task it chose when
-    the safety rules let it (what it dispatched or would have, had the arm been free)."""
+    the safety rules let it (what it dispatched or would have, had the arm been free, or fast
+    enough to start it: ``TOO_LATE``)."""
     day = load_day(day_dir, check_frames=False)
     truth = day.truth.label_indices(day.catalog)
     pred = []
     for i in range(len(truth)):
         d = decisions.get(round(i / day.fps))
-        ok = d is not None and d.task_index != NO_ACT and (not d.veto or "running" in d.veto)
+        arm = d is not None and ("running" in d.veto or d.veto.startswith(TOO_LATE))
+        ok = d is not None and d.task_index != NO_ACT and (not d.veto or arm)
         pred.append(d.task_index if ok else NO_ACT)
     m = frame_metrics(truth, pred, len(day.catalog))
     occ = [Occurrence(o.task_index, o.appropriate_from, o.deadline) for o in day.truth.occurrences]
