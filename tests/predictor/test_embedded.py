@@ -159,15 +159,15 @@ def test_a_cue_older_than_the_person_ever_waited_fires_nothing():
     assert set(got[last + 1 :]) == {NO_ACT}
 
 
-def _bowl_day(p, looks, events, until, step=0.5):
+def _bowl_day(p, looks, events, until, step=0.5, posture=lambda t: "seated"):
     """Task index per tick 0..until; the tracker reports every ``step`` s, the bowl's
-    visible state ``looks(t)``, the person seated with nothing in hand."""
+    visible state ``looks(t)``, the person's ``posture(t)`` with nothing in hand."""
     from pam.perception import ObjectSeen, SceneState
 
     reports = [
         SceneState(
             t=k * step,
-            posture="seated",
+            posture=posture(k * step),
             objects=(ObjectSeen("bowl", "desk", state=looks(k * step)),),
         )
         for k in range(int(until / step) + 1)
@@ -219,6 +219,30 @@ def test_a_state_change_nobody_reported_stands_for_a_cue_that_saw_it():
     assert set(_bowl_day(EmbeddedPredictor(CAT, ListMemory(rules=(rule,))), emptied, [], 30)) == {
         NO_ACT
     }
+
+
+def test_a_sitting_down_nobody_reported_stands_for_a_cue_that_saw_it():
+    """The rule's cue saw the person sit down; on a day the report is missed, the tracker's
+    posture turning seated fires it, once it has held SILENT_HOLD_S."""
+    from pam.memory import ListMemory
+    from pam.predictor.embedded import SILENT_HOLD_S
+
+    rule = _rule_seen_for("Person sits down at the desk", T1, 12.0)
+    prov = replace(rule.meta.provenance[0], signature=("posture>seated",))
+    lst = ListMemory(rules=(replace(rule, meta=replace(rule.meta, provenance=(prov,))),))
+
+    def seated(t):
+        return "seated" if t >= 10 else "standing"
+
+    def full(t):
+        return "cereal"
+
+    got = _bowl_day(EmbeddedPredictor(CAT, lst), full, [], 20, posture=seated)
+    first = 10 + int(SILENT_HOLD_S)
+    assert set(got[:first]) == {NO_ACT} and set(got[first:20]) == {T1}
+    # Reported as something else about the posture: the event's words decide.
+    said = [ev(10.2, "Person stands up from the desk")]
+    assert set(_bowl_day(EmbeddedPredictor(CAT, lst), full, said, 20, posture=seated)) == {NO_ACT}
 
 
 def test_the_robot_bringing_what_a_cue_fetches_stands_for_the_fetch():

@@ -98,8 +98,9 @@ _NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
 
 
 def _turned(signature: frozenset[str]) -> bool:
-    """Whether a signature saw an object turn into another visible state."""
-    return any(":state>" in x for x in signature)
+    """Whether a signature saw an object turn into another visible state, or the person sit
+    down or get up."""
+    return any(":state>" in x or x.startswith("posture>") for x in signature)
 
 
 def soonest_span(rule: Rule) -> float:
@@ -338,6 +339,23 @@ class EmbeddedPredictor:
                     self._wake = due if self._wake is None else min(self._wake, due)
                     continue
                 out.append((t, token, timeline.signature(t)))
+        postures = timeline.postures
+        ends = [t for t, _ in postures[2:]] + [math.inf]
+        for (_, was), (t, now), end in zip(postures, postures[1:], ends, strict=False):
+            token = f"posture>{now}"
+            if was == now or t <= lo or token not in wanted or end - t < SILENT_HOLD_S:
+                continue
+            if any(
+                e.t >= t - SIGNATURE_BEFORE_S
+                and profile_event(e, self.vocab).groups & {"sit", "stand"}
+                for e in window.events
+            ):
+                continue
+            if window.t - t < SILENT_HOLD_S - 1e-6:
+                due = t + SILENT_HOLD_S
+                self._wake = due if self._wake is None else min(self._wake, due)
+                continue
+            out.append((t, token, timeline.signature(t)))
         return out
 
     @property
@@ -353,7 +371,7 @@ class EmbeddedPredictor:
         disagree on). (when, the ordinary threshold as its score, why), or None."""
         best = None
         for clause, sig in self._state_cues.get(pos, ()):
-            turned = {x for x in sig if ":state>" in x}
+            turned = {x for x in sig if ":state>" in x or x.startswith("posture>")}
             for t, token, seen in self._silent:
                 if token not in turned or not turned <= seen:
                     continue
