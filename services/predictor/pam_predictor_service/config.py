@@ -28,7 +28,7 @@ class PredictorServiceConfig:
     max_ticks: int | None = None  # stop after this many ticks (tests, CI)
     gate: bool = False  # ask the backend only on ticks with news (pam.predictor.gate)
     # s from dispatch until the robot holds the object: a task the person usually does
-    # themselves sooner is not started (pam.predictor.loop); 0 starts every task.
+    # themselves sooner is not started (pam.predictor.step); 0 starts every task.
     start_lead_s: float = 0.0
     # Test-only: wall seconds slept before each decision, a slow backend stand-in (lockstep
     # must decide the same windows however slow the predictor is).

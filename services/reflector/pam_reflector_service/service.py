@@ -80,7 +80,7 @@ class ReflectorService:
     def _on_decision(self, msg: decision_pb2.Decision) -> None:
         """Keep what the robot was asked to do: each dispatch, and the first tick of a task
         the predictor decided but did not start, as the person usually does it before the
-        arm could (``pam.predictor.loop.TOO_LATE``). That rule fired in time: the arm's speed
+        arm could (``pam.predictor.step.TOO_LATE``). That rule fired in time: the arm's speed
         is no reason to change it."""
         if msg.dispatched:
             kind = "accepted"

@@ -194,7 +194,7 @@ class Stack:
     def lead_args(self) -> list[str]:
         """The physical arm holds the object about 6 s after a dispatch from its home pose
         (the grasp closes 6.3 s after it for Scenario A's T1): the predictor does not start a
-        task the person usually does sooner (``PredictorLoop.start_lead_s``)."""
+        task the person usually does sooner (``pam.predictor.step.decide``)."""
         return ["--start-lead", str(PHYSICAL_START_LEAD_S)] if self.cfg.arm == "physical" else []
 
     def rrd(self, desk: Desk) -> Path:

@@ -36,9 +36,9 @@ see it in its frames, while all of these hold (``_Due``):
   what changed around it (the same words about an object that turned into another state
   than the cue's are withdrawn a tick later; ``pam.predictor.matcher.with_signature``).
 
-A cue whose provenance saw an object turn into a visible state ('bowl:state>empty') is
-also met by the tracker seeing that object turn into that state when no event about the
-object was reported around it (perception misses reports; the scene state still shows the
+A cue whose provenance saw an object turn into a visible state ('<object>:state>empty'),
+or the person sit down or get up ('posture>seated'), is also met by the tracker seeing the
+same change when no event about it (the object; the posture) was reported around it (perception misses reports; the scene state still shows the
 change): once the new state has held ``SILENT_HOLD_S``, the change counts as the cue, at
 the ordinary threshold, from the time it happened. A change that did not last that long is
 a tracker's glitch. ``wake_at`` tells a gate in front when such a change will be ripe.
@@ -97,24 +97,28 @@ _DOING = frozenset({"take", "store", "trash"})
 _NO_ENTRY = frozenset({"arrive", "sit", "stand", "leave", "stop", "place"})
 
 
-def _turned(signature: frozenset[str]) -> bool:
-    """Whether a signature saw an object turn into another visible state, or the person sit
-    down or get up."""
-    return any(":state>" in x or x.startswith("posture>") for x in signature)
+def _changed(signature: frozenset[str]) -> frozenset[str]:
+    """The tokens of a signature that an unreported change can stand for: an object turning
+    into another visible state, the person sitting down or getting up."""
+    return frozenset(x for x in signature if ":state>" in x or x.startswith("posture>"))
+
+
+def _provenance_spans(rule: Rule) -> list[float]:
+    """The spans from a cue to the person acting that ``rule``'s provenance records."""
+    return [p.t_end_s - p.t_start_s for p in (rule.meta.provenance if rule.meta else ())]
 
 
 def soonest_span(rule: Rule) -> float:
     """The shortest span from a cue to the person acting that ``rule``'s provenance
     records (how soon after its cue the person may do the task themselves); 0 without
     provenance."""
-    spans = [p.t_end_s - p.t_start_s for p in (rule.meta.provenance if rule.meta else ())]
-    return min(spans, default=0.0)
+    return min(_provenance_spans(rule), default=0.0)
 
 
 def hold_span(rule: Rule) -> float:
     """How long after its cue ``rule``'s task stays due at most: the longest span from a cue
     to the person acting that its provenance records, plus slack; 0 without provenance."""
-    spans = [p.t_end_s - p.t_start_s for p in (rule.meta.provenance if rule.meta else ())]
+    spans = _provenance_spans(rule)
     if not spans:
         return 0.0
     return min(HOLD_MAX_S, max(spans) + HOLD_SLACK_S)
@@ -200,9 +204,10 @@ class EmbeddedPredictor:
         self._released: dict[int, float] = {}  # task -> when its hold last ended
         self._spans: dict[int, float] = {}  # rule position -> its hold span
         self._soonest: dict[int, float] = {}  # rule position -> its soonest span
-        # rule position -> (cue, its signature) of the cues that saw an object change state
-        self._state_cues: dict[int, list[tuple[str, frozenset[str]]]] = {}
-        # unreported state changes: (when, 'object:state>new', what changed around it)
+        # rule position -> (cue, its signature, its ``_changed`` tokens) of the cues that saw
+        # an object change state or the person's posture change
+        self._state_cues: dict[int, list[tuple[str, frozenset[str], frozenset[str]]]] = {}
+        # unreported changes: (when, 'object:state>new' or 'posture>new', what changed around it)
         self._silent: list[tuple[float, str, frozenset[str]]] = []
         self._wake: float | None = None  # when a pending unreported change will have held
         self._next: dict[str, frozenset[str]] = {}  # phase -> the phases it leads to
@@ -227,7 +232,7 @@ class EmbeddedPredictor:
             self._state_cues = {}
             for k, (_, _, r) in enumerate(self._matcher.rules):
                 pairs = zip(r.clauses, cue_signatures(r.clauses, r.meta), strict=True)
-                found = [(c, sig) for c, sig in pairs if _turned(sig)]
+                found = [(c, sig, _changed(sig)) for c, sig in pairs if _changed(sig)]
                 if found:
                     self._state_cues[k] = found
             self._due.clear()
@@ -306,11 +311,11 @@ class EmbeddedPredictor:
         return out
 
     def _silent_changes(self, window: Observation) -> list[tuple[float, str, frozenset[str]]]:
-        """The objects' visible state changes in the window that no event reported since a
-        little before them is about (the report was missed), once the new state has held
-        ``SILENT_HOLD_S``: (when, the change's token, what changed around it). Only when a
-        rule's cue recorded such a change. A change that has not held that long yet sets
-        ``wake_at``."""
+        """The changes in the window that a rule's cue recorded (an object's visible state,
+        the person's posture) and that no event reported since a little before them is about
+        (the report was missed), once the new value has held ``SILENT_HOLD_S``: (when, the
+        change's token, what changed around it). A change that has not held that long yet
+        sets ``wake_at``."""
         self._wake = None
         if not self._state_cues or not window.states:
             return []
@@ -318,44 +323,38 @@ class EmbeddedPredictor:
         timeline = Timeline(
             [s for s in window.states if s.t >= lo - SIGNATURE_BEFORE_S - 2 * SETTLE_S]
         )
-        wanted = {x for cues in self._state_cues.values() for _, sig in cues for x in sig}
+        wanted = {
+            x for cues in self._state_cues.values() for _, _, changed in cues for x in changed
+        }
+        # (token prefix, settled (time, value) changes, the object key; None: the posture)
+        series: list[tuple[str, list, str | None]] = [
+            (f"{name}:state>", changes, self.vocab.key(name))
+            for name, changes in timeline.looks.items()
+        ]
+        series.append(("posture>", timeline.postures, None))
+        profiles: list[tuple[float, CueProfile]] | None = None  # read once, when needed
+
+        def reports(p: CueProfile, key: str | None) -> bool:
+            return key in p.objects if key is not None else bool(p.groups & {"sit", "stand"})
+
         out = []
-        for name, changes in timeline.looks.items():
-            key = self.vocab.key(name)
+        for prefix, changes, key in series:
             ends = [t for t, _ in changes[2:]] + [math.inf]
             for (_, was), (t, now), end in zip(changes, changes[1:], ends, strict=False):
-                token = f"{name}:state>{now}"
+                token = f"{prefix}{now}"
                 if was == now or not now or t <= lo or token not in wanted:
                     continue
                 if end - t < SILENT_HOLD_S:
                     continue  # it did not last: a tracker's glitch
-                if any(
-                    e.t >= t - SIGNATURE_BEFORE_S and key in profile_event(e, self.vocab).objects
-                    for e in window.events
-                ):
+                if profiles is None:
+                    profiles = [(e.t, profile_event(e, self.vocab)) for e in window.events]
+                if any(et >= t - SIGNATURE_BEFORE_S and reports(p, key) for et, p in profiles):
                     continue  # reported: the cue is matched on that event's words
                 if window.t - t < SILENT_HOLD_S - 1e-6:
                     due = t + SILENT_HOLD_S
                     self._wake = due if self._wake is None else min(self._wake, due)
                     continue
                 out.append((t, token, timeline.signature(t)))
-        postures = timeline.postures
-        ends = [t for t, _ in postures[2:]] + [math.inf]
-        for (_, was), (t, now), end in zip(postures, postures[1:], ends, strict=False):
-            token = f"posture>{now}"
-            if was == now or t <= lo or token not in wanted or end - t < SILENT_HOLD_S:
-                continue
-            if any(
-                e.t >= t - SIGNATURE_BEFORE_S
-                and profile_event(e, self.vocab).groups & {"sit", "stand"}
-                for e in window.events
-            ):
-                continue
-            if window.t - t < SILENT_HOLD_S - 1e-6:
-                due = t + SILENT_HOLD_S
-                self._wake = due if self._wake is None else min(self._wake, due)
-                continue
-            out.append((t, token, timeline.signature(t)))
         return out
 
     @property
@@ -370,8 +369,7 @@ class EmbeddedPredictor:
         cue saw the same object turn into the same state (and nothing the signatures
         disagree on). (when, the ordinary threshold as its score, why), or None."""
         best = None
-        for clause, sig in self._state_cues.get(pos, ()):
-            turned = {x for x in sig if ":state>" in x or x.startswith("posture>")}
+        for clause, sig, turned in self._state_cues.get(pos, ()):
             for t, token, seen in self._silent:
                 if token not in turned or not turned <= seen:
                     continue

@@ -52,8 +52,8 @@ class Prediction:
     # The latest time (the window's clock) at which starting ``task_index`` still comes
     # before the person usually does it themselves, by the backend's evidence (the embedded
     # one: the soonest the person acted after such a cue, from the rule's provenance); None
-    # when the backend does not know. ``PredictorLoop`` does not start a task that its
-    # robot cannot reach by then (``start_lead_s``).
+    # when the backend does not know. The decision step does not start a task that the
+    # robot cannot reach by then (``pam.predictor.step.decide``'s ``start_lead_s``).
     start_by: float | None = field(default=None, compare=False)
 
     @property
